@@ -1,0 +1,239 @@
+"""Planar serial arms: one description (:class:`ArmSpec`) and its forward kinematics.
+
+Everything that needs the arm's geometry reads it from an :class:`ArmSpec`: the pymunk physics
+of Tennis2D, its renderer, the batched interception check and the differentiable FK of the
+CoachGAN student. The forward kinematics below is written once, for numpy arrays of any batch
+shape.
+
+Conventions: joint ``0`` sits at ``base``; ``q[0]`` is the absolute angle of the first link from
+the +x axis (counter-clockwise) and ``q[i]`` is the angle of link ``i`` relative to link ``i-1``.
+The bat is a straight continuation of the last link, from the effector (the end of the last
+link) out to the bat tip; "bat position" means the centre of the bat.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+#: Total length of the links (without the bat) of a default arm, whatever its joint count.
+DEFAULT_LINK_REACH = 1.5
+DEFAULT_BAT_LENGTH = 0.2
+DEFAULT_BASE = (2.5, 0.0)
+#: Default limits: the first joint keeps the first link above the floor, the others bend
+#: up to 135 degrees either way.
+DEFAULT_FIRST_JOINT_LIMITS = (0.0, math.pi)
+DEFAULT_JOINT_LIMITS = (-0.75 * math.pi, 0.75 * math.pi)
+
+
+class ArmKinematics(NamedTuple):
+    """Result of :meth:`ArmSpec.forward_kinematics` for poses of batch shape ``B``."""
+
+    joints: np.ndarray  #: ``B + (n_joints + 1, 2)``: joint positions, then the effector
+    link_angles: np.ndarray  #: ``B + (n_joints,)``: absolute angle of every link
+    bat_center: np.ndarray  #: ``B + (2,)``: centre of the bat (the "bat position")
+    bat_tip: np.ndarray  #: ``B + (2,)``: free end of the bat
+
+    @property
+    def effector(self) -> np.ndarray:
+        """``B + (2,)``: end of the last link, where the bat is held."""
+        return self.joints[..., -1, :]
+
+
+def _as_float_tuple(name: str, values: Any, length: int | None = None) -> tuple[float, ...]:
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a sequence of numbers, got {values!r}") from exc
+    if arr.ndim != 1 or (length is not None and arr.shape[0] != length):
+        want = f"{length} numbers" if length is not None else "a flat sequence of numbers"
+        raise ValueError(f"{name} must be {want}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return tuple(float(v) for v in arr)
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """Geometry of a planar serial arm that holds a bat.
+
+    Args:
+        link_lengths: length of every link in metres (one per joint, each > 0).
+        bat_length: length of the bat in metres (> 0), held in line with the last link.
+        base: ``(x, y)`` position of the first joint in metres.
+        joint_limits: ``(low, high)`` in radians for every joint, ``low < high``. ``None`` gives
+            ``(0, pi)`` for the first joint and ``(-0.75 pi, 0.75 pi)`` for the others.
+        link_radius: half thickness of the links in metres (> 0), used for collisions.
+        bat_radius: half thickness of the bat in metres (> 0), used for collisions.
+
+    Raises:
+        ValueError: naming the field, for zero joints, non-positive or non-finite lengths and
+            radii, limits of the wrong shape, non-finite limits or ``low >= high``.
+    """
+
+    link_lengths: tuple[float, ...]
+    bat_length: float = DEFAULT_BAT_LENGTH
+    base: tuple[float, float] = DEFAULT_BASE
+    joint_limits: tuple[tuple[float, float], ...] | None = None
+    link_radius: float = 0.02
+    bat_radius: float = 0.025
+
+    def __post_init__(self) -> None:
+        lengths = _as_float_tuple("link_lengths", self.link_lengths)
+        if len(lengths) == 0:
+            raise ValueError("link_lengths must hold at least one link (n_joints >= 1), got ()")
+        if min(lengths) <= 0:
+            raise ValueError(f"link_lengths must all be > 0, got {list(lengths)}")
+        object.__setattr__(self, "link_lengths", lengths)
+        # Arrays cached for link_frames, which runs in every env step.
+        object.__setattr__(self, "_lengths_xy", np.repeat(np.array(lengths)[:, None], 2, axis=1))
+        for name in ("bat_length", "link_radius", "bat_radius"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "base", _as_float_tuple("base", self.base, length=2))
+        object.__setattr__(self, "_base", np.array(self.base))
+
+        n = len(lengths)
+        if self.joint_limits is None:
+            limits = np.array([DEFAULT_FIRST_JOINT_LIMITS] + [DEFAULT_JOINT_LIMITS] * (n - 1))
+        else:
+            try:
+                limits = np.asarray(self.joint_limits, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(
+                    f"joint_limits must be {n} (low, high) pairs, got {self.joint_limits!r}"
+                ) from exc
+        if limits.shape != (n, 2):
+            raise ValueError(
+                f"joint_limits must have shape ({n}, 2) (one (low, high) pair per joint), "
+                f"got {limits.shape}"
+            )
+        if not np.all(np.isfinite(limits)):
+            raise ValueError(f"joint_limits must be finite, got {limits.tolist()}")
+        bad = np.flatnonzero(limits[:, 0] >= limits[:, 1])
+        if bad.size:
+            raise ValueError(
+                f"joint_limits must satisfy low < high for every joint, joint {int(bad[0])} "
+                f"has {tuple(limits[bad[0]])}"
+            )
+        object.__setattr__(self, "joint_limits", tuple(tuple(map(float, p)) for p in limits))
+
+    @classmethod
+    def default(cls, n_joints: int = 4, **kwargs: Any) -> ArmSpec:
+        """An arm of ``n_joints`` equal links sharing the default reach of 1.5 m (plus the bat)."""
+        if not isinstance(n_joints, int | np.integer) or isinstance(n_joints, bool):
+            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
+        if n_joints < 1:
+            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints}")
+        return cls(link_lengths=(DEFAULT_LINK_REACH / n_joints,) * int(n_joints), **kwargs)
+
+    # --- derived geometry -------------------------------------------------------------------
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.link_lengths)
+
+    @property
+    def reach(self) -> float:
+        """Distance from the base to the bat tip with the arm stretched out."""
+        return sum(self.link_lengths) + self.bat_length
+
+    @property
+    def limits_array(self) -> np.ndarray:
+        """``(n_joints, 2)`` float64 array of ``(low, high)`` joint limits."""
+        return np.array(self.joint_limits, dtype=np.float64)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able description, the inverse of :meth:`from_dict`."""
+        return {
+            "n_joints": self.n_joints,
+            "link_lengths": list(self.link_lengths),
+            "bat_length": self.bat_length,
+            "base": list(self.base),
+            "joint_limits": [list(p) for p in self.joint_limits],
+            "link_radius": self.link_radius,
+            "bat_radius": self.bat_radius,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ArmSpec:
+        fields = {k: v for k, v in data.items() if k != "n_joints"}
+        return cls(**fields)
+
+    # --- poses --------------------------------------------------------------------------------
+
+    def normalize(self, q: np.ndarray) -> np.ndarray:
+        """Map joint angles inside the limits to ``[-1, 1]`` (the pose-control action scale)."""
+        lim = self.limits_array
+        return 2.0 * (np.asarray(q, dtype=np.float64) - lim[:, 0]) / (lim[:, 1] - lim[:, 0]) - 1.0
+
+    def denormalize(self, a: np.ndarray) -> np.ndarray:
+        """Map a normalised pose in ``[-1, 1]`` to joint angles inside the limits."""
+        lim = self.limits_array
+        return lim[:, 0] + (np.asarray(a, dtype=np.float64) + 1.0) * 0.5 * (lim[:, 1] - lim[:, 0])
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Clip joint angles to the joint limits."""
+        lim = self.limits_array
+        return np.clip(q, lim[:, 0], lim[:, 1])
+
+    def sample_poses(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``(n, n_joints)`` poses drawn uniformly inside the joint limits."""
+        lim = self.limits_array
+        return rng.uniform(lim[:, 0], lim[:, 1], size=(n, self.n_joints))
+
+    # --- kinematics ---------------------------------------------------------------------------
+
+    def link_frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions ``B + (n_joints + 1, 2)`` (base first, effector last) and absolute
+        link angles ``B + (n_joints,)`` for poses ``q`` of shape ``B + (n_joints,)``.
+
+        The core of the forward kinematics; the env calls it every step, so it keeps to a few
+        array operations (numpy's per-call overhead dominates on arrays this small).
+        """
+        q = np.asarray(q, dtype=np.float64)
+        n = self.n_joints
+        if q.ndim == 0 or q.shape[-1] != n:
+            raise ValueError(f"q must have shape (..., {n}) for a {n}-joint arm, got {q.shape}")
+        angles = np.add.accumulate(q, axis=-1)
+        joints = np.empty(q.shape[:-1] + (n + 1, 2))
+        joints[..., 0, :] = self._base
+        np.cos(angles, out=joints[..., 1:, 0])
+        np.sin(angles, out=joints[..., 1:, 1])
+        joints[..., 1:, :] *= self._lengths_xy
+        np.add.accumulate(joints, axis=-2, out=joints)
+        return joints, angles
+
+    def forward_kinematics(self, q: np.ndarray | Sequence[float]) -> ArmKinematics:
+        """Joint, effector and bat positions for poses ``q`` of shape ``B + (n_joints,)``."""
+        joints, angles = self.link_frames(q)
+        effector = joints[..., -1, :]
+        direction = (effector - joints[..., -2, :]) / self.link_lengths[-1]
+        return ArmKinematics(
+            joints=joints,
+            link_angles=angles,
+            bat_center=effector + (0.5 * self.bat_length) * direction,
+            bat_tip=effector + self.bat_length * direction,
+        )
+
+    def bat_position(self, q: np.ndarray | Sequence[float]) -> np.ndarray:
+        """Centre of the bat for poses ``q`` of shape ``B + (n_joints,)``."""
+        return self.forward_kinematics(q).bat_center
+
+    def segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Collision capsules of the arm: ``(ends, radii)``.
+
+        ``ends`` has shape ``B + (n_joints + 1, 2, 2)``: the ``n_joints`` links, then the bat,
+        each as (start, end) points; ``radii`` has shape ``(n_joints + 1,)``.
+        """
+        kin = self.forward_kinematics(q)
+        links = np.stack([kin.joints[..., :-1, :], kin.joints[..., 1:, :]], axis=-2)
+        bat = np.stack([kin.effector, kin.bat_tip], axis=-2)[..., None, :, :]
+        radii = np.array([self.link_radius] * self.n_joints + [self.bat_radius])
+        return np.concatenate([links, bat], axis=-3), radii
