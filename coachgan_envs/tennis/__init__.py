@@ -1,0 +1,1 @@
+"""Tennis2D: the CoachGAN paper's task on a pymunk court."""

@@ -1,0 +1,522 @@
+"""Tennis2D: a planar arm with a bat returns a ball to a target on a wall (pymunk physics)."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+
+from coachgan_envs.arm import DEFAULT_BAT_LENGTH, DEFAULT_LINK_REACH, ArmSpec
+from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
+
+# Collision types of the pymunk shapes.
+_BALL, _BAT, _LINK, _FLOOR, _WALL, _OUT = range(1, 7)
+_CONTROLS = ("velocity", "pose")
+_TERMINAL = frozenset({_FLOOR, _WALL, _OUT})
+_set_position = pymunk.Body.position.fset
+_set_angle = pymunk.Body.angle.fset
+_set_velocity = pymunk.Body.velocity.fset
+_set_angular_velocity = pymunk.Body.angular_velocity.fset
+
+
+class Tennis2DEnv(gym.Env):
+    """A planar serial arm with a bat must intercept a ball and send it back to a wall target.
+
+    The task of the CoachGAN paper (Mounsif et al., ICINCO 2020, section 4). The court is 2D, in
+    metres and seconds, with gravity: the floor is ``y = 0``, the wall is ``x = 0`` with a target
+    height on it, and the arm stands on the floor at ``x = 2.5`` (by default). Each episode a ball
+    is launched from near the wall towards the arm; the arm must hit it with its bat so that it
+    flies back and strikes the wall close to the target height. The ball, the floor, the wall and
+    the collisions are simulated by pymunk; the arm is kinematic (it goes where its joint
+    controller sends it, whatever it hits) and follows :meth:`ArmSpec.forward_kinematics` exactly
+    at every control step and along the chord between two steps.
+
+    ## Action space
+
+    ``Box(-1, 1, (n_joints,), float32)``; values outside are clipped, NaN, infinite or wrongly
+    shaped actions raise ``ValueError``.
+
+    - ``control="velocity"``: joint speeds as a fraction of ``max_joint_speed`` (the MDP the
+      paper's PPO expert is trained on). Joints stop at their limits.
+    - ``control="pose"``: a target pose, the joint limits mapped to ``[-1, 1]``
+      (:meth:`ArmSpec.normalize`). A joint controller drives every joint towards its target at up
+      to ``max_joint_speed`` and holds it there: what a CoachGAN student outputs for a ball.
+
+    ## Observation space
+
+    ``Box(float32)`` of size ``3 * n_joints + 9``:
+
+    ==============================  =========================================  =====
+    index                           observation                                unit
+    ==============================  =========================================  =====
+    ``0 : n``                       cos of the joint angles                    -
+    ``n : 2n``                      sin of the joint angles                    -
+    ``2n : 3n``                     joint speeds                               rad/s
+    ``3n : 3n+2``                   ball position (x, y)                       m
+    ``3n+2 : 3n+4``                 ball velocity (vx, vy)                     m/s
+    ``3n+4``                        target height on the wall                  m
+    ``3n+5 : 3n+9``                 launch state (x, y, vx, vy) of the episode m, m/s
+    ==============================  =========================================  =====
+
+    The last five entries, in the order of :data:`CONDITION_NAMES`, are the launch condition
+    ``c`` of the paper's conditional GAN; ``env.unwrapped.condition`` gives it in float64.
+
+    ## Rewards
+
+    The paper's equation 6, ``r = alpha * [ball above height_threshold]
+    + c_wall * (beta + gamma * exp(-d))``: ``c_wall`` is 1 on the step the ball strikes the wall
+    after a bat contact, ``d`` is the distance (m) between that impact and the target height.
+    ``info["reward_height"]`` and ``info["reward_wall"]`` hold the two terms.
+
+    ## Episode end
+
+    Terminated when the ball touches the floor, leaves the court behind the arm (``x > 4.2``) or
+    strikes the wall; truncated by the ``TimeLimit`` of the registered id after 150 steps (3 s).
+
+    ## Info: the intermediate state variables (ISV)
+
+    Always: ``condition``, ``bat_contact`` and ``contact_step`` (first bat contact and its env
+    step, -1 before), ``intercepted`` (the ball's first contact with the arm was the bat),
+    ``is_success`` (intercepted and returned to the wall) and the reward terms. From the first
+    bat contact on: ``bat_position`` (bat centre at that contact), ``contact_joint_angles`` and
+    ``rebound_velocity`` (ball velocity just after it). From the wall impact of a hit ball on:
+    ``wall_impact_height``.
+
+    ## Well posed
+
+    Measured with ``benchmarks/tennis_well_posed.py`` (1000 launches, seed 0): for the default
+    4-joint arm, 99.8% of launches can be intercepted by some pose and the best fixed pose found
+    intercepts 22.3%; for the 5-joint arm 99.9% and 22.5%.
+
+    ## Arguments
+
+    - ``n_joints`` (4): joints of the arm, each with a link.
+    - ``link_lengths`` (``None``): one length per joint; by default ``n_joints`` equal links of
+      1.5 m in all, so that arms of 3 to 6 joints can all solve the task.
+    - ``bat_length`` (0.2): length of the bat, held in line with the last link.
+    - ``control`` (``"velocity"``): ``"velocity"`` or ``"pose"``, see above.
+    - ``render_mode`` (``None``): ``None``, ``"human"`` (a window) or ``"rgb_array"``.
+    - ``launch_x``, ``launch_y``, ``launch_vx``, ``launch_vy``, ``target_height``: ``(low, high)``
+      uniform ranges of the launch condition (defaults in :class:`LaunchRanges`).
+    - ``alpha`` (0.01), ``beta`` (1.0), ``gamma`` (2.0), ``height_threshold`` (0.3 m): reward
+      constants.
+    - ``max_joint_speed`` (8.0 rad/s): the speed of a joint at action 1 (velocity control), the
+      controller's speed limit (pose control).
+    - ``reset_noise_scale`` (0.05 rad): uniform noise added to the rest pose (arm straight up)
+      at reset.
+    - ``physics_substeps`` (5): pymunk steps per 0.02 s control step.
+
+    ``reset(options=...)`` accepts ``"condition"`` (a launch condition to use instead of a random
+    one) and ``"joint_angles"`` (the initial pose instead of the noisy rest pose).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        n_joints: int = 4,
+        link_lengths: Sequence[float] | None = None,
+        bat_length: float = DEFAULT_BAT_LENGTH,
+        control: str = "velocity",
+        render_mode: str | None = None,
+        launch_x: Sequence[float] = LaunchRanges.x,
+        launch_y: Sequence[float] = LaunchRanges.y,
+        launch_vx: Sequence[float] = LaunchRanges.vx,
+        launch_vy: Sequence[float] = LaunchRanges.vy,
+        target_height: Sequence[float] = LaunchRanges.target_height,
+        alpha: float = 0.01,
+        beta: float = 1.0,
+        gamma: float = 2.0,
+        height_threshold: float = 0.3,
+        max_joint_speed: float = 8.0,
+        reset_noise_scale: float = 0.05,
+        physics_substeps: int = 5,
+    ) -> None:
+        if isinstance(n_joints, bool) or not isinstance(n_joints, int | np.integer) or n_joints < 1:
+            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
+        if link_lengths is None:
+            link_lengths = (DEFAULT_LINK_REACH / n_joints,) * n_joints
+        elif len(link_lengths) != n_joints:
+            raise ValueError(
+                f"link_lengths must have one entry per joint (n_joints={n_joints}), "
+                f"got {len(link_lengths)}: {list(link_lengths)}"
+            )
+        if control not in _CONTROLS:
+            raise ValueError(f"control must be one of {_CONTROLS}, got {control!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        for name, value in {
+            "alpha": alpha,
+            "beta": beta,
+            "gamma": gamma,
+            "height_threshold": height_threshold,
+            "reset_noise_scale": reset_noise_scale,
+        }.items():
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if not isinstance(max_joint_speed, int | float) or not 0 < max_joint_speed < math.inf:
+            raise ValueError(
+                f"max_joint_speed must be a finite number > 0, got {max_joint_speed!r}"
+            )
+
+        self.arm = ArmSpec(link_lengths=tuple(link_lengths), bat_length=bat_length)
+        self.court = Court(substeps=physics_substeps)
+        self.launch_ranges = LaunchRanges(
+            x=launch_x, y=launch_y, vx=launch_vx, vy=launch_vy, target_height=target_height
+        )
+        self.control = control
+        self.render_mode = render_mode
+        self.alpha, self.beta, self.gamma = float(alpha), float(beta), float(gamma)
+        self.height_threshold = float(height_threshold)
+        self.max_joint_speed = float(max_joint_speed)
+        self.reset_noise_scale = float(reset_noise_scale)
+
+        n = self.arm.n_joints
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        high = np.concatenate(
+            [np.ones(2 * n), np.full(n, self.max_joint_speed), np.full(9, np.inf)]
+        )
+        high = high.astype(np.float32)
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        #: Box of launch conditions the env samples from (the GAN condition space).
+        self.condition_space = spaces.Box(
+            self.launch_ranges.low, self.launch_ranges.high, dtype=np.float64
+        )
+
+        self._limits = self.arm.limits_array
+        self._low, self._high = self._limits[:, 0], self._limits[:, 1]
+        self._half_range = 0.5 * (self._high - self._low)
+        self._max_delta = self.max_joint_speed * self.court.dt
+        self._rest_pose = self._limits.mean(axis=1)  # normalised pose 0: straight up
+        self._q = self._rest_pose.copy()
+        self._qdot = np.zeros(n)
+        self._condition = self.launch_ranges.low.copy()
+        self._trail: deque[tuple[float, float]] = deque(maxlen=150)
+        self._touched: set[int] = set()  # collision types the ball began touching this substep
+        self._renderer = None
+        self._space: pymunk.Space | None = None
+
+    # --- public state -------------------------------------------------------------------------
+
+    @property
+    def condition(self) -> np.ndarray:
+        """The launch condition of the current episode, ``(x, y, vx, vy, target_height)``."""
+        return self._condition.copy()
+
+    @property
+    def joint_angles(self) -> np.ndarray:
+        return self._q.copy()
+
+    @property
+    def ball_state(self) -> np.ndarray:
+        """Ball ``(x, y, vx, vy)`` now."""
+        (x, y), (vx, vy) = self._ball.position, self._ball.velocity
+        return np.array([x, y, vx, vy])
+
+    # --- physics world ------------------------------------------------------------------------
+
+    def _build_space(self) -> None:
+        """The pymunk world: static court, ball and the kinematic links of the arm."""
+        court, arm = self.court, self.arm
+        space = pymunk.Space()
+        space.gravity = (0.0, -court.gravity)
+        # Chipmunk's default slop (0.1) is tuned for pixels; the court is in metres.
+        space.collision_slop = 1e-4
+        # No positional correction: the only bodies that touch are the ball and rigid, kinematic
+        # or static shapes, and without it no body carries a bias velocity between episodes.
+        space.collision_bias = 1.0
+        # The spatial hash is rebuilt every step, so unlike the default tree it has no history.
+        space.use_spatial_hash(0.7, 64)
+        static = space.static_body
+        floor = pymunk.Segment(static, (0.0, 0.0), (court.width, 0.0), 0.0)
+        wall = pymunk.Segment(static, (0.0, 0.0), (0.0, 20.0), 0.0)
+        out = pymunk.Segment(static, (court.width, 0.0), (court.width, 20.0), 0.0)
+        out.sensor = True
+        floor.elasticity, wall.elasticity = 0.5, court.wall_elasticity
+        for shape, kind in ((floor, _FLOOR), (wall, _WALL), (out, _OUT)):
+            shape.collision_type = kind
+        space.add(floor, wall, out)
+
+        self._space = space
+        links = []
+        for i, length in enumerate(arm.link_lengths):
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            shape = pymunk.Segment(body, (0.0, 0.0), (length, 0.0), arm.link_radius)
+            shape.collision_type = _LINK
+            shape.elasticity = court.bat_elasticity
+            shapes = [shape]
+            if i == arm.n_joints - 1:
+                bat = pymunk.Segment(
+                    body, (length, 0.0), (length + arm.bat_length, 0.0), arm.bat_radius
+                )
+                bat.collision_type = _BAT
+                bat.elasticity = court.bat_elasticity
+                shapes.append(bat)
+            links.append((body, shapes))
+
+        space.on_collision(_BALL, None, begin=self._on_contact)
+        space.add(*(obj for body, shapes in links for obj in (body, *shapes)))
+        self._links = [body for body, _ in links]
+        self._add_ball()
+
+    def _reset_world(self) -> None:
+        """Bring the pymunk world back to the state of a new one, without rebuilding it.
+
+        Building a world per episode costs more than most of its steps. Reuse is exact because
+        nothing is ever removed or re-added (shape ids, and with them the order contacts are
+        solved in, stay fixed), the spatial hash keeps no history, the collision bias is off (so
+        no body keeps a bias velocity), and the parked ball lets chipmunk drop the cached
+        contacts of the last episode before the new one starts.
+        """
+        if self._space is None:
+            self._build_space()
+            self._place_arm()
+            return
+        self._place_arm()
+        ball = self._ball
+        ball.position, ball.velocity = (-1e3, -1e3), (0.0, 0.0)
+        ball.angle, ball.angular_velocity = 0.0, 0.0  # contacts leave ulp-sized spins
+        for _ in range(self._space.collision_persistence + 1):
+            self._space.step(self.court.substep_dt)
+
+    def _add_ball(self) -> None:
+        r, mass = self.court.ball_radius, 0.057
+        ball = pymunk.Body(mass, pymunk.moment_for_circle(mass, 0.0, r))
+        shape = pymunk.Circle(ball, r)
+        shape.elasticity = self.court.ball_elasticity
+        shape.friction = 0.0
+        shape.collision_type = _BALL
+        self._space.add(ball, shape)
+        self._ball, self._ball_shape = ball, shape
+
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        ball, other = arbiter.shapes
+        self._touched.add(other.collision_type)
+
+    # --- gymnasium API ------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        condition = options.pop("condition", None)
+        joint_angles = options.pop("joint_angles", None)
+        if options:
+            raise ValueError(
+                f"unknown reset options {sorted(options)}; allowed: 'condition', 'joint_angles'"
+            )
+        if condition is None:
+            self._condition = self.launch_ranges.sample(self.np_random)
+        else:
+            self._condition = self._check_condition(condition)
+        if joint_angles is None:
+            noise = self.np_random.uniform(-1.0, 1.0, self.arm.n_joints) * self.reset_noise_scale
+            self._q = self.arm.clip(self._rest_pose + noise)
+        else:
+            self._q = self._check_pose(joint_angles)
+        self._qdot = np.zeros(self.arm.n_joints)
+
+        self._reset_world()
+        x, y, vx, vy = self._condition[:4].tolist()
+        self._ball.position, self._ball.velocity = (x, y), (vx, vy)
+        n = self.arm.n_joints
+        self._obs_buffer = np.empty(self.observation_space.shape, dtype=np.float32)
+        self._obs_buffer[3 * n : 3 * n + 4] = self._condition[:4]  # the ball starts there
+        self._obs_buffer[3 * n + 4] = self._condition[4]
+        self._obs_buffer[3 * n + 5 :] = self._condition[:4]
+
+        self._step_count = 0
+        self._substep_count = 0
+        self._first_arm_contact = -1
+        self._touched.clear()
+        # The ISV part of info: an event's entries appear once it happened (no NaN placeholders).
+        self._isv = {
+            "condition": self._condition.copy(),
+            "bat_contact": False,
+            "contact_step": -1,
+            "intercepted": False,
+            "is_success": False,
+        }
+        self._trail.clear()
+        self._trail.append((x, y))
+
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), self._get_info(0.0, 0.0)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = self._check_action(action)
+        q0, dt = self._q, self.court.dt
+        if self.control == "velocity":
+            q1 = (q0 + a * (self.max_joint_speed * dt)).clip(self._low, self._high)
+        else:
+            delta = self._low + (a + 1.0) * self._half_range - q0  # to the target pose
+            q1 = q0 + delta.clip(-self._max_delta, self._max_delta)
+        qdot = (q1 - q0) / dt
+        self._set_arm_motion(q1)
+
+        terminated = False
+        wall_hit = False
+        h = self.court.substep_dt
+        for j in range(self.court.substeps):
+            self._space.step(h)
+            if self._touched:
+                terminated, wall_hit = self._handle_contacts(q0 + qdot * ((j + 1) * h))
+                self._touched.clear()
+                if terminated:
+                    break
+            self._substep_count += 1
+        self._q, self._qdot = q1, qdot
+        self._step_count += 1
+
+        (x, y), (vx, vy) = self._ball.position, self._ball.velocity
+        reward_height = self.alpha if y > self.height_threshold else 0.0
+        reward_wall = 0.0
+        if wall_hit:
+            offset = abs(self._isv["wall_impact_height"] - self._condition[4])
+            reward_wall = self.beta + self.gamma * math.exp(-offset)
+        self._trail.append((x, y))
+        self._obs_buffer[3 * self.arm.n_joints : 3 * self.arm.n_joints + 4] = (x, y, vx, vy)
+
+        if self.render_mode == "human":
+            self.render()
+        info = self._get_info(reward_height, reward_wall)
+        return self._get_obs(), reward_height + reward_wall, terminated, False, info
+
+    def _handle_contacts(self, q: np.ndarray) -> tuple[bool, bool]:
+        """Record the ISV events of one physics step (the arm in pose ``q``); return
+        ``(terminated, wall_hit)``."""
+        touched, isv = self._touched, self._isv
+        bat = _BAT in touched
+        if self._first_arm_contact < 0 and (bat or _LINK in touched):
+            self._first_arm_contact = self._substep_count
+            isv["intercepted"] = bat
+        if bat and not isv["bat_contact"]:
+            isv["bat_contact"] = True
+            isv["contact_step"] = self._step_count
+            isv["contact_joint_angles"] = q.copy()
+            isv["bat_position"] = self.arm.bat_position(q)
+            isv["rebound_velocity"] = np.array(self._ball.velocity)
+        wall_hit = _WALL in touched and isv["bat_contact"]
+        if wall_hit:
+            isv["wall_impact_height"] = self._ball.position.y
+            isv["is_success"] = isv["intercepted"]
+        terminated = bool(touched & _TERMINAL)
+        return terminated, wall_hit
+
+    def _set_arm_motion(self, q1: np.ndarray) -> None:
+        """Move every link along the chord from its FK pose for the current pose to its FK pose
+        for ``q1`` over one control step; pymunk integrates the motion (and uses the link
+        velocities in the collision response)."""
+        joints0, angles0 = self._frames
+        joints1, angles1 = self._frames = self.arm.link_frames(q1)
+        inv_dt = 1.0 / self.court.dt
+        velocities = ((joints1[:-1] - joints0[:-1]) * inv_dt).tolist()
+        spins = ((angles1 - angles0) * inv_dt).tolist()
+        # The property setters called directly skip pymunk's slow __setattr__ hook.
+        for body, v, w in zip(self._links, velocities, spins, strict=True):
+            _set_velocity(body, v)
+            _set_angular_velocity(body, w)
+
+    def _place_arm(self) -> None:
+        """Put every link at rest at its FK pose for the current pose."""
+        self._frames = joints, angles = self.arm.link_frames(self._q)
+        for body, p, a in zip(self._links, joints[:-1].tolist(), angles.tolist(), strict=True):
+            _set_position(body, p)
+            _set_angle(body, a)
+            _set_velocity(body, (0.0, 0.0))
+            _set_angular_velocity(body, 0.0)
+
+    # --- observation, info, validation -------------------------------------------------------
+
+    def _get_obs(self) -> np.ndarray:
+        n = self.arm.n_joints
+        obs = self._obs_buffer
+        np.cos(self._q, out=obs[:n])
+        np.sin(self._q, out=obs[n : 2 * n])
+        obs[2 * n : 3 * n] = self._qdot
+        return obs.copy()
+
+    def _get_info(self, reward_height: float, reward_wall: float) -> dict[str, Any]:
+        info = {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self._isv.items()}
+        info["reward_height"], info["reward_wall"] = reward_height, reward_wall
+        return info
+
+    def _check_action(self, action: Any) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(
+                f"action must have shape {self.action_space.shape} for a "
+                f"{self.arm.n_joints}-joint arm, got {a.shape}"
+            )
+        if not all(map(math.isfinite, a.tolist())):  # faster than np.isfinite on a few values
+            raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
+        return a.clip(-1.0, 1.0)
+
+    def _check_condition(self, condition: Any) -> np.ndarray:
+        c = np.asarray(condition, dtype=np.float64)
+        if c.shape != (len(CONDITION_NAMES),) or not np.all(np.isfinite(c)):
+            raise ValueError(
+                f"options['condition'] must be {len(CONDITION_NAMES)} finite numbers "
+                f"{CONDITION_NAMES}, got {condition!r}"
+            )
+        r = self.court.ball_radius
+        if not (r < c[0] < self.court.width - r and c[1] > r):
+            raise ValueError(
+                f"options['condition'] must launch the ball inside the court "
+                f"({r} < x < {self.court.width - r}, y > {r}), got x={c[0]}, y={c[1]}"
+            )
+        return c
+
+    def _check_pose(self, joint_angles: Any) -> np.ndarray:
+        q = np.asarray(joint_angles, dtype=np.float64)
+        lim = self._limits
+        if q.shape != (self.arm.n_joints,) or not np.all(np.isfinite(q)):
+            raise ValueError(
+                f"options['joint_angles'] must be {self.arm.n_joints} finite angles, "
+                f"got {joint_angles!r}"
+            )
+        if np.any(q < lim[:, 0]) or np.any(q > lim[:, 1]):
+            raise ValueError(
+                f"options['joint_angles'] must lie within the joint limits {lim.tolist()}, "
+                f"got {q.tolist()}"
+            )
+        return q
+
+    # --- rendering ----------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
+            )
+            return None
+        if self._renderer is None:
+            from coachgan_envs.tennis.render import CourtRenderer
+
+            self._renderer = CourtRenderer(self.court, self.arm, self.render_mode, self.metadata)
+        return self._renderer.draw(
+            q=self._q,
+            ball=tuple(self._ball.position),
+            trail=list(self._trail),
+            target_height=float(self._condition[4]),
+            bat_position=self._isv.get("bat_position"),
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
