@@ -1,0 +1,566 @@
+"""Datasets of CoachGAN intermediate state variables (ISV) recorded from Tennis2D episodes.
+
+One row describes one finished episode: the conditions it started from and the intermediate
+state variables of its first bat contact, the quantities a CoachGAN coach learns to propose.
+
+Schema ``coachgan.isv``, version 1 (``n`` rows, ``k`` arm joints, SI units):
+
+=========================  ============  =======  ==================================================
+field                      shape         dtype    meaning
+=========================  ============  =======  ==================================================
+``condition``              ``(n, 5)``    float64  ball launch x, y [m], vx, vy [m/s] and wall target
+                                                  height [m] (:data:`CONDITION_NAMES`); finite
+``bat_position``           ``(n, 2)``    float64  bat centre at first bat contact [m]
+``rebound_velocity``       ``(n, 2)``    float64  ball velocity just after first bat contact [m/s]
+``wall_impact_height``     ``(n,)``      float64  height of the ball's wall impact after the hit [m]
+``contact_joint_angles``   ``(n, k)``    float64  arm joint angles at first bat contact [rad]
+``contact_step``           ``(n,)``      int64    env step of first bat contact, ``-1`` if none
+``intercepted``            ``(n,)``      bool     the ball's first contact with the arm was the bat
+``success``                ``(n,)``      bool     intercepted and the ball then reached the wall
+=========================  ============  =======  ==================================================
+
+Rows without a bat contact (or without a wall impact) hold NaN in the fields that describe it.
+Besides the arrays a dataset carries JSON ``metadata``, which must hold ``"arm"``, the arm
+description dict (``ArmSpec.to_dict()``), and may hold anything else JSON can represent, e.g.
+``"env_id"`` and ``"env_kwargs"``.
+
+On disk a dataset is one ``.npz`` archive holding one ``.npy`` member per array field plus
+``__meta__``, a 0-d unicode array with the JSON document
+``{"schema": "coachgan.isv", "version": 1, "metadata": {...}, "fields": [...]}``. Nothing in
+the file is pickled, so loading never executes code from it. A change of the layout bumps
+:data:`SCHEMA_VERSION`; :meth:`ISVDataset.load` refuses versions it does not know rather than
+guess.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from coachgan_envs.tennis.court import CONDITION_NAMES
+
+SCHEMA = "coachgan.isv"
+SCHEMA_VERSION = 1
+#: Versions :meth:`ISVDataset.load` can read.
+SUPPORTED_VERSIONS = (1,)
+
+_META_KEY = "__meta__"
+#: What numpy and zipfile raise on a damaged archive (BadZipFile for a broken zip directory or
+#: CRC, EOFError/ValueError for a truncated member or a file that is no archive at all).
+_READ_ERRORS = (zipfile.BadZipFile, OSError, ValueError, EOFError)
+
+
+class ISVDatasetError(ValueError):
+    """A file or array that does not follow the ISV dataset schema."""
+
+
+def _numeric(name: str, value: Any, kinds: str) -> np.ndarray:
+    """``value`` as an array whose dtype kind is in ``kinds``, else :class:`ISVDatasetError`."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested sequences and the like
+        raise ISVDatasetError(f"{name} must be a numeric array: {exc}") from exc
+    if arr.dtype.kind not in kinds:
+        raise ISVDatasetError(f"{name} must hold numbers, got dtype {arr.dtype}")
+    return arr
+
+
+def _check_shape(name: str, arr: np.ndarray, n: int, shape: tuple[int, ...], text: str) -> None:
+    if arr.shape != shape:
+        raise ISVDatasetError(f"{name} must have shape {text} with n={n} rows, got {arr.shape}")
+
+
+def _frozen(arr: np.ndarray, dtype: type) -> np.ndarray:
+    """A read-only copy, so no caller can change a dataset behind its validation."""
+    out = np.array(arr, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+def _first_rows(mask: np.ndarray, limit: int = 5) -> list[int]:
+    return np.flatnonzero(mask)[:limit].tolist()
+
+
+def _as_bool(name: str, value: Any, n: int) -> np.ndarray:
+    arr = _numeric(name, value, "biuf")
+    _check_shape(name, arr, n, (n,), "(n,)")
+    if arr.dtype.kind != "b":
+        bad = ~((arr == 0) | (arr == 1))
+        if bad.any():
+            raise ISVDatasetError(
+                f"{name} must be boolean (True/False or 0/1); rows {_first_rows(bad)} are not"
+            )
+    return _frozen(arr, np.bool_)
+
+
+def _as_step(name: str, value: Any, n: int) -> np.ndarray:
+    arr = _numeric(name, value, "iuf")
+    _check_shape(name, arr, n, (n,), "(n,)")
+    if arr.dtype.kind == "f":
+        bad = ~np.isfinite(arr) | (arr != np.trunc(arr))
+        if bad.any():
+            raise ISVDatasetError(f"{name} must be integer-valued; rows {_first_rows(bad)} are not")
+    bad = arr < -1
+    if bad.any():
+        raise ISVDatasetError(
+            f"{name} must be >= -1 (-1 meaning no contact); rows {_first_rows(bad)} are below"
+        )
+    return _frozen(arr, np.int64)
+
+
+def _normalised_metadata(metadata: Any, n_joints: int) -> dict[str, Any]:
+    """Check ``metadata`` and return it as it will read back from a file.
+
+    Passing it through JSON both proves it serialisable and turns tuples into lists, so an
+    in-memory dataset compares equal to its saved-and-loaded copy.
+    """
+    if not isinstance(metadata, dict):
+        raise ISVDatasetError(f"metadata must be a dict, got {type(metadata).__name__}")
+    try:
+        # allow_nan=False: NaN/Infinity are not JSON and NaN would break metadata equality.
+        text = json.dumps(metadata, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise ISVDatasetError(
+            f"metadata must be JSON-serialisable (dicts, lists, str, finite numbers, bool, "
+            f"None): {exc}"
+        ) from exc
+    out = json.loads(text)
+    arm = out.get("arm")
+    if not isinstance(arm, dict):
+        raise ISVDatasetError(
+            'metadata must contain "arm", the arm description dict'
+            + ("" if arm is None else f", got {type(arm).__name__}")
+        )
+    if "n_joints" in arm and arm["n_joints"] != n_joints:
+        raise ISVDatasetError(
+            f'metadata["arm"]["n_joints"] is {arm["n_joints"]!r} but contact_joint_angles '
+            f"has {n_joints} columns"
+        )
+    return out
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ISVDatasetError(f"{name} must be an int >= 1, got {value!r}")
+    if value < 1:
+        raise ISVDatasetError(f"{name} must be >= 1, got {value}")
+    return int(value)
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """Every member of the ``.npz`` archive at ``path``, read without unpickling anything."""
+    try:
+        # allow_pickle=False: an object member raises instead of unpickling (running) it.
+        loaded = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise
+    except _READ_ERRORS as exc:
+        raise ISVDatasetError(f"{path} is not a readable ISV dataset file: {exc}") from exc
+    if isinstance(loaded, np.ndarray):
+        raise ISVDatasetError(f"{path} holds a single .npy array, not an ISV dataset archive")
+    try:
+        # Members are read lazily, so damage inside the archive surfaces only here.
+        with loaded:
+            return {name: loaded[name] for name in loaded.files}
+    except _READ_ERRORS as exc:
+        raise ISVDatasetError(f"{path} is not a readable ISV dataset file: {exc}") from exc
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ISVDataset:
+    """An immutable, validated table of ISV rows (see the module docstring for the schema).
+
+    Arrays are converted to the schema dtypes and stored as read-only copies. ``metadata`` is
+    stored as its JSON round trip (tuples become lists, keys become strings).
+
+    Raises:
+        ISVDatasetError: if any field breaks the schema.
+    """
+
+    condition: np.ndarray
+    bat_position: np.ndarray
+    rebound_velocity: np.ndarray
+    wall_impact_height: np.ndarray
+    contact_joint_angles: np.ndarray
+    contact_step: np.ndarray
+    intercepted: np.ndarray
+    success: np.ndarray
+    metadata: dict[str, Any]
+
+    #: The array fields, in schema order.
+    fields: ClassVar[tuple[str, ...]] = (
+        "condition",
+        "bat_position",
+        "rebound_velocity",
+        "wall_impact_height",
+        "contact_joint_angles",
+        "contact_step",
+        "intercepted",
+        "success",
+    )
+
+    def __post_init__(self) -> None:
+        condition = _numeric("condition", self.condition, "iuf")
+        if condition.ndim != 2 or condition.shape[1] != len(CONDITION_NAMES):
+            raise ISVDatasetError(
+                f"condition must have shape (n, {len(CONDITION_NAMES)}) with columns "
+                f"{CONDITION_NAMES}, got {condition.shape}"
+            )
+        bad = ~np.isfinite(condition).all(axis=1)
+        if bad.any():
+            raise ISVDatasetError(f"condition must be finite; rows {_first_rows(bad)} are not")
+        n = condition.shape[0]
+
+        arrays: dict[str, np.ndarray] = {"condition": _frozen(condition, np.float64)}
+        for name, shape, text in (
+            ("bat_position", (n, 2), "(n, 2)"),
+            ("rebound_velocity", (n, 2), "(n, 2)"),
+            ("wall_impact_height", (n,), "(n,)"),
+        ):
+            arr = _numeric(name, getattr(self, name), "iuf")
+            _check_shape(name, arr, n, shape, text)
+            arrays[name] = _frozen(arr, np.float64)
+
+        angles = _numeric("contact_joint_angles", self.contact_joint_angles, "iuf")
+        if angles.ndim != 2 or angles.shape[0] != n or angles.shape[1] < 1:
+            raise ISVDatasetError(
+                f"contact_joint_angles must have shape (n, k) with n={n} rows and k >= 1 "
+                f"joints, got {angles.shape}"
+            )
+        arrays["contact_joint_angles"] = _frozen(angles, np.float64)
+        arrays["contact_step"] = _as_step("contact_step", self.contact_step, n)
+        arrays["intercepted"] = _as_bool("intercepted", self.intercepted, n)
+        arrays["success"] = _as_bool("success", self.success, n)
+        bad = arrays["success"] & ~arrays["intercepted"]
+        if bad.any():
+            raise ISVDatasetError(
+                f"success requires intercepted; rows {_first_rows(bad)} have success=True "
+                "and intercepted=False"
+            )
+
+        metadata = _normalised_metadata(self.metadata, angles.shape[1])
+        for name, arr in arrays.items():
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "metadata", metadata)
+
+    # --- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_rows(
+        cls, rows: Sequence[Mapping[str, Any]], metadata: dict[str, Any], n_joints: int
+    ) -> ISVDataset:
+        """Build a dataset from one mapping per episode.
+
+        Args:
+            rows: Mappings whose keys are exactly :attr:`fields`, holding one row each:
+                ``condition`` (5,), ``bat_position`` (2,), ``rebound_velocity`` (2,),
+                ``wall_impact_height`` scalar, ``contact_joint_angles`` (n_joints,),
+                ``contact_step`` int, ``intercepted`` bool, ``success`` bool.
+            metadata: JSON-serialisable dict holding at least ``"arm"``.
+            n_joints: Joint count of the arm; fixes the width of ``contact_joint_angles``
+                even when ``rows`` is empty.
+
+        Raises:
+            ISVDatasetError: on a missing or unexpected key, a wrongly shaped value, or any
+                other schema violation.
+        """
+        n_joints = _positive_int("n_joints", n_joints)
+        row_shapes = {
+            "condition": (len(CONDITION_NAMES),),
+            "bat_position": (2,),
+            "rebound_velocity": (2,),
+            "wall_impact_height": (),
+            "contact_joint_angles": (n_joints,),
+            "contact_step": (),
+            "intercepted": (),
+            "success": (),
+        }
+        columns: dict[str, list[np.ndarray]] = {name: [] for name in cls.fields}
+        for i, row in enumerate(rows):
+            if not isinstance(row, Mapping):
+                raise ISVDatasetError(f"row {i} must be a mapping, got {type(row).__name__}")
+            missing = [name for name in cls.fields if name not in row]
+            extra = sorted(str(key) for key in row if key not in row_shapes)
+            if missing or extra:
+                raise ISVDatasetError(
+                    f"row {i} has missing keys {missing} and unexpected keys {extra}; "
+                    f"expected exactly {list(cls.fields)}"
+                )
+            for name, shape in row_shapes.items():
+                value = _numeric(f"row {i} {name}", row[name], "biuf")
+                if value.shape != shape:
+                    raise ISVDatasetError(
+                        f"row {i} {name} must have shape {shape}, got {value.shape}"
+                    )
+                columns[name].append(value)
+        if not columns["condition"]:
+            return cls.empty(n_joints, metadata)
+        return cls(**{name: np.stack(col) for name, col in columns.items()}, metadata=metadata)
+
+    @classmethod
+    def empty(cls, n_joints: int, metadata: dict[str, Any]) -> ISVDataset:
+        """A dataset with no rows for an arm with ``n_joints`` joints."""
+        n_joints = _positive_int("n_joints", n_joints)
+        return cls(
+            condition=np.empty((0, len(CONDITION_NAMES))),
+            bat_position=np.empty((0, 2)),
+            rebound_velocity=np.empty((0, 2)),
+            wall_impact_height=np.empty(0),
+            contact_joint_angles=np.empty((0, n_joints)),
+            contact_step=np.empty(0, dtype=np.int64),
+            intercepted=np.empty(0, dtype=bool),
+            success=np.empty(0, dtype=bool),
+            metadata=metadata,
+        )
+
+    @classmethod
+    def concatenate(cls, datasets: Iterable[ISVDataset]) -> ISVDataset:
+        """Stack the rows of ``datasets`` in order; the result keeps the first one's metadata.
+
+        Raises:
+            ISVDatasetError: if ``datasets`` is empty or they differ in ``n_joints`` or in
+                ``metadata["arm"]``.
+        """
+        datasets = list(datasets)
+        if not datasets:
+            raise ISVDatasetError("concatenate needs at least one dataset")
+        first = datasets[0]
+        for i, ds in enumerate(datasets[1:], start=1):
+            if ds.n_joints != first.n_joints:
+                raise ISVDatasetError(
+                    f"dataset {i} has n_joints={ds.n_joints}, dataset 0 has {first.n_joints}"
+                )
+            if ds.arm != first.arm:
+                raise ISVDatasetError(f'dataset {i} has a different metadata["arm"] than dataset 0')
+        return cls(
+            **{name: np.concatenate([getattr(ds, name) for ds in datasets]) for name in cls.fields},
+            metadata=first.metadata,
+        )
+
+    # --- properties -----------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return self.condition.shape[0]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n={len(self)}, n_joints={self.n_joints})"
+
+    @property
+    def n_joints(self) -> int:
+        """Number of arm joints (columns of ``contact_joint_angles``)."""
+        return self.contact_joint_angles.shape[1]
+
+    @property
+    def arm(self) -> dict[str, Any]:
+        """The arm description dict, ``metadata["arm"]``."""
+        return self.metadata["arm"]
+
+    # --- selection ------------------------------------------------------------------------
+
+    def _take(self, index: slice | np.ndarray) -> ISVDataset:
+        return type(self)(
+            **{name: getattr(self, name)[index] for name in self.fields}, metadata=self.metadata
+        )
+
+    def __getitem__(self, key: slice | Sequence[int] | np.ndarray) -> ISVDataset:
+        """Rows selected by a slice, an integer index array or a boolean mask, as a dataset.
+
+        Raises:
+            TypeError: for a scalar index (use ``ds[[i]]`` for a one-row dataset).
+        """
+        if isinstance(key, slice):
+            return self._take(key)
+        index = np.asarray(key)
+        if index.ndim == 0:
+            raise TypeError(
+                f"{type(self).__name__} indices must be slices, integer arrays or boolean masks; "
+                f"use ds[[{key!r}]] for a one-row dataset"
+            )
+        if index.dtype.kind == "b":
+            return self.filter(index)
+        if index.size == 0:  # np.asarray([]) is float64
+            index = index.astype(np.intp)
+        if index.ndim != 1 or index.dtype.kind not in "iu":
+            raise TypeError(
+                f"index arrays must be 1-D integers or booleans, got shape {index.shape} "
+                f"dtype {index.dtype}"
+            )
+        return self._take(index)
+
+    def filter(self, mask: Sequence[bool] | np.ndarray) -> ISVDataset:
+        """Rows where the boolean ``mask`` (length ``n``) is True.
+
+        Raises:
+            ISVDatasetError: if ``mask`` is not a boolean array of shape ``(n,)``.
+        """
+        mask = np.asarray(mask)
+        if mask.dtype.kind != "b" or mask.shape != (len(self),):
+            raise ISVDatasetError(
+                f"mask must be a boolean array of shape ({len(self)},), "
+                f"got dtype {mask.dtype} shape {mask.shape}"
+            )
+        return self._take(mask)
+
+    def successful(self) -> ISVDataset:
+        """Rows whose episode succeeded."""
+        return self._take(self.success)
+
+    def intercepted_only(self) -> ISVDataset:
+        """Rows whose ball was intercepted by the bat."""
+        return self._take(self.intercepted)
+
+    def split(self, val_fraction: float = 0.2, seed: int = 0) -> tuple[ISVDataset, ISVDataset]:
+        """Split into disjoint ``(train, val)`` datasets that together hold every row.
+
+        ``val`` gets ``round(n * val_fraction)`` rows drawn by a permutation seeded with
+        ``seed``, clipped so that both parts keep at least one row when ``n >= 2``. Each part
+        keeps the original row order.
+
+        Raises:
+            ValueError: if ``val_fraction`` is not in the open interval (0, 1).
+        """
+        if not 0.0 < val_fraction < 1.0:
+            raise ValueError(f"val_fraction must be in (0, 1), got {val_fraction!r}")
+        n = len(self)
+        n_val = min(max(round(n * val_fraction), 1), n - 1) if n >= 2 else 0
+        perm = np.random.default_rng(seed).permutation(n)
+        return self._take(np.sort(perm[n_val:])), self._take(np.sort(perm[:n_val]))
+
+    # --- comparison and statistics --------------------------------------------------------
+
+    def equals(self, other: object) -> bool:
+        """Whether ``other`` is a dataset with identical arrays (NaN equal to NaN) and metadata."""
+        if not isinstance(other, ISVDataset) or self.metadata != other.metadata:
+            return False
+        for name in self.fields:
+            a, b = getattr(self, name), getattr(other, name)
+            if a.dtype != b.dtype or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+                return False
+        return True
+
+    def summary(self) -> dict[str, float | int]:
+        """Headline numbers of the dataset.
+
+        Returns:
+            ``n`` rows, ``n_intercepted``, ``n_success``, ``intercept_rate``, ``success_rate``
+            (NaN when empty) and ``mean_abs_height_error``, the mean of
+            ``|wall_impact_height - target_height|`` over successful rows (NaN if none).
+        """
+        n = len(self)
+        n_intercepted = int(self.intercepted.sum())
+        n_success = int(self.success.sum())
+        if n_success:
+            errors = self.wall_impact_height[self.success] - self.condition[self.success, 4]
+            height_error = float(np.mean(np.abs(errors)))
+        else:
+            height_error = float("nan")
+        return {
+            "n": n,
+            "n_intercepted": n_intercepted,
+            "n_success": n_success,
+            "intercept_rate": n_intercepted / n if n else float("nan"),
+            "success_rate": n_success / n if n else float("nan"),
+            "mean_abs_height_error": height_error,
+        }
+
+    # --- files ----------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the dataset atomically to one ``.npz`` file.
+
+        The file is written to a temporary file in the target directory, synced and then
+        renamed over ``path``, so readers see either the old file or the complete new one.
+
+        Args:
+            path: Target file. ``.npz`` is appended when the name does not end in it; parent
+                directories are created.
+
+        Returns:
+            The path actually written.
+        """
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "schema": SCHEMA,
+            "version": SCHEMA_VERSION,
+            "metadata": self.metadata,
+            "fields": list(self.fields),
+        }
+        arrays = {name: getattr(self, name) for name in self.fields}
+        arrays[_META_KEY] = np.array(json.dumps(meta))
+        # The ".npz" suffix stops np.savez from appending one should it get a name, and the
+        # leading dot keeps the half-written file out of glob("*.npz").
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp.npz")
+        try:
+            os.chmod(tmp, 0o644)  # mkstemp makes files private; a dataset is shared data
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> ISVDataset:
+        """Read a dataset written by :meth:`save`, checking its schema and every array.
+
+        Raises:
+            FileNotFoundError: if ``path`` does not exist.
+            ISVDatasetError: if the file is damaged, is no ISV dataset, has an unsupported
+                schema version, lacks or has extra fields, or holds invalid data.
+        """
+        path = Path(path)
+        contents = _read_npz(path)
+        meta_arr = contents.pop(_META_KEY, None)
+        if meta_arr is None:
+            raise ISVDatasetError(f"{path} has no {_META_KEY} entry, so it is no ISV dataset")
+        if meta_arr.ndim != 0 or meta_arr.dtype.kind != "U":
+            raise ISVDatasetError(
+                f"{path}: {_META_KEY} must be a 0-d unicode string, got dtype {meta_arr.dtype} "
+                f"shape {meta_arr.shape}"
+            )
+        try:
+            meta = json.loads(meta_arr.item())
+        except ValueError as exc:
+            raise ISVDatasetError(f"{path}: {_META_KEY} is not valid JSON: {exc}") from exc
+        if not isinstance(meta, dict):
+            raise ISVDatasetError(f"{path}: {_META_KEY} must be a JSON object")
+        if meta.get("schema") != SCHEMA:
+            raise ISVDatasetError(f"{path} has schema {meta.get('schema')!r}, expected {SCHEMA!r}")
+        version = meta.get("version")
+        if type(version) is not int or version not in SUPPORTED_VERSIONS:
+            raise ISVDatasetError(
+                f"{path} has schema version {version!r}; supported versions: "
+                f"{', '.join(map(str, SUPPORTED_VERSIONS))}"
+            )
+        missing = [name for name in cls.fields if name not in contents]
+        extra = sorted(name for name in contents if name not in cls.fields)
+        if missing or extra:
+            raise ISVDatasetError(
+                f"{path} has missing fields {missing} and unexpected fields {extra}; "
+                f"expected exactly {list(cls.fields)}"
+            )
+        if meta.get("fields") != list(cls.fields):
+            raise ISVDatasetError(
+                f"{path}: {_META_KEY} lists fields {meta.get('fields')!r}, "
+                f"expected {list(cls.fields)}"
+            )
+        if "metadata" not in meta:
+            raise ISVDatasetError(f"{path}: {_META_KEY} has no metadata")
+        try:
+            return cls(**contents, metadata=meta["metadata"])
+        except ISVDatasetError as exc:
+            raise ISVDatasetError(f"{path}: {exc}") from exc
