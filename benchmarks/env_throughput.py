@@ -1,0 +1,124 @@
+"""Env steps per second of Tennis2D beside Gymnasium's Reacher-v5 and Pendulum-v1, same run.
+
+Every env is made with ``gym.make`` (so all carry the same standard wrappers) and stepped with
+pre-drawn uniform random actions, resetting when an episode ends (reset time counts). The envs
+take turns for several rounds and the table reports medians, with each Tennis2D variant's
+speed as a ratio of Reacher-v5's measured in the same round. It also times the batched
+interception check on 500 launches. Usage::
+
+    python benchmarks/env_throughput.py --out benchmarks/results
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from coachgan_envs import ArmSpec, LaunchRanges
+from coachgan_envs.tennis.interception import check_interception
+
+ENVS = {
+    "Tennis2D-v0 velocity 4j": ("Tennis2D-v0", {"control": "velocity", "n_joints": 4}),
+    "Tennis2D-v0 velocity 5j": ("Tennis2D-v0", {"control": "velocity", "n_joints": 5}),
+    "Tennis2D-v0 pose 4j": ("Tennis2D-v0", {"control": "pose", "n_joints": 4}),
+    "Tennis2D-v0 pose 5j": ("Tennis2D-v0", {"control": "pose", "n_joints": 5}),
+    "Reacher-v5": ("Reacher-v5", {}),
+    "Pendulum-v1": ("Pendulum-v1", {}),
+}
+BASELINE = "Reacher-v5"
+
+
+def steps_per_second(env: gym.Env, actions: np.ndarray) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return len(actions) / (time.perf_counter() - start)
+
+
+def launches_per_second(n_joints: int, n_launches: int = 500, repeats: int = 5) -> float:
+    rng = np.random.default_rng(0)
+    arm = ArmSpec.default(n_joints)
+    launches, poses = LaunchRanges().sample(rng, n_launches), arm.sample_poses(rng, n_launches)
+    check_interception(arm, poses, launches)  # warm-up
+    start = time.perf_counter()
+    for _ in range(repeats):
+        check_interception(arm, poses, launches)
+    return repeats * n_launches / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=5000, help="steps per env per round")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
+    args = parser.parse_args()
+
+    envs = {name: gym.make(env_id, **kw) for name, (env_id, kw) in ENVS.items()}
+    rng = np.random.default_rng(0)
+    actions = {
+        name: rng.uniform(
+            env.action_space.low, env.action_space.high, (args.steps,) + env.action_space.shape
+        ).astype(np.float32)
+        for name, env in envs.items()
+    }
+    rates: dict[str, list[float]] = {name: [] for name in envs}
+    for _ in range(args.rounds):
+        for name, env in envs.items():
+            rates[name].append(steps_per_second(env, actions[name]))
+
+    baseline = np.array(rates[BASELINE])
+    results = {
+        name: {
+            "steps_per_second": float(np.median(r)),
+            "per_round": r,
+            f"ratio_to_{BASELINE}": float(np.median(np.array(r) / baseline)),
+        }
+        for name, r in rates.items()
+    }
+    check = {f"{n}j": launches_per_second(n) for n in (4, 5)}
+
+    print(f"{'env':<26} {'steps/s':>10} {'vs ' + BASELINE:>14}")
+    for name, r in results.items():
+        print(f"{name:<26} {r['steps_per_second']:>10.0f} {r[f'ratio_to_{BASELINE}']:>14.2f}")
+    for name, rate in check.items():
+        print(f"{'interception check ' + name:<26} {rate:>10.0f} launches/s")
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "command": "python benchmarks/env_throughput.py "
+        + " ".join(f"--{k} {v}" for k, v in vars(args).items()),
+        "machine": {"python": platform.python_version(), "processor": platform.processor()},
+        "envs": results,
+        "interception_check_launches_per_second": check,
+    }
+    (args.out / "env_throughput.json").write_text(json.dumps(payload, indent=2))
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib missing: no plot")
+    else:
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        names = list(results)
+        ax.barh(names, [results[n]["steps_per_second"] for n in names], color="tab:blue")
+        ax.set_xlabel("env steps per second (median of rounds)")
+        ax.invert_yaxis()
+        fig.tight_layout()
+        fig.savefig(args.out / "env_throughput.png", dpi=120)
+    print(f"wrote {args.out / 'env_throughput.json'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,75 @@
+"""Is Tennis2D well posed? Measure, for arms of several joint counts:
+
+- the fraction of sampled launches that *some* pose intercepts (an IK search, checked by the
+  batched interception check), and
+- the best interception rate of a *single fixed* pose: searched among every intercepting pose
+  found plus random poses, the best 20 on the search launches then scored on as many held-out
+  launches (a pose picked on a sample looks better on it than it is).
+
+A well-posed task has the first near 1 (the task is solvable) and the second small (a policy
+must look at the ball). Usage::
+
+    python benchmarks/tennis_well_posed.py --launches 1000 --out runs/well_posed
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from coachgan_envs import ArmSpec, Court, LaunchRanges
+from coachgan_envs.tennis.interception import fixed_pose_rates
+from coachgan_envs.tennis.solver import find_intercepting_poses
+
+
+def measure(n_joints: int, n_launches: int, n_random: int, seed: int) -> dict[str, float]:
+    rng = np.random.default_rng(seed)
+    arm, court = ArmSpec.default(n_joints), Court()
+    launches = LaunchRanges().sample(rng, n_launches)
+    held_out = LaunchRanges().sample(rng, n_launches)
+    start = time.perf_counter()
+    poses, found = find_intercepting_poses(arm, launches, rng, court)
+    candidates = np.concatenate([poses[found], arm.sample_poses(rng, n_random)])
+    rates = fixed_pose_rates(arm, candidates, launches, court)
+    best = candidates[np.argsort(rates)[-20:]]
+    return {
+        "n_joints": n_joints,
+        "launches": n_launches,
+        "interceptable": float(found.mean()),
+        "best_fixed_pose_search": float(rates.max()),
+        "best_fixed_pose_held_out": float(fixed_pose_rates(arm, best, held_out, court).max()),
+        "fixed_poses_tried": len(candidates),
+        "seconds": time.perf_counter() - start,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--launches", type=int, default=1000)
+    parser.add_argument("--random-poses", type=int, default=500)
+    parser.add_argument("--joints", type=int, nargs="+", default=[3, 4, 5, 6])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("runs/well_posed"))
+    args = parser.parse_args()
+
+    rows = [measure(n, args.launches, args.random_poses, args.seed) for n in args.joints]
+    print(f"{'joints':>6} {'interceptable':>14} {'best fixed (search)':>20} {'(held out)':>11}")
+    for r in rows:
+        print(
+            f"{r['n_joints']:>6} {r['interceptable']:>14.3f} {r['best_fixed_pose_search']:>20.3f} "
+            f"{r['best_fixed_pose_held_out']:>11.3f}"
+        )
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out / "well_posed.json"
+    out.write_text(
+        json.dumps({"args": vars(args) | {"out": str(args.out)}, "results": rows}, indent=2)
+    )
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

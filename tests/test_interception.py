@@ -1,0 +1,122 @@
+import time
+
+import numpy as np
+import pymunk
+import pytest
+
+from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
+from coachgan_envs.tennis.interception import ball_paths, check_interception, fixed_pose_rates
+from coachgan_envs.tennis.solver import find_intercepting_poses
+
+
+def held_episode(env: Tennis2DEnv, condition, pose):
+    action = env.arm.normalize(pose).astype(np.float32)
+    pose = env.arm.clip(env.arm.denormalize(action))
+    env.reset(seed=0, options={"condition": condition, "joint_angles": pose})
+    for _ in range(150):
+        _, _, terminated, _, info = env.step(action)
+        if terminated:
+            break
+    return pose, info
+
+
+def test_ball_paths_match_pymunk_bit_for_bit():
+    court = Court()
+    launches = LaunchRanges().sample(np.random.default_rng(0), 5)
+    path = ball_paths(launches, court, 200)
+    for b, (x, y, vx, vy, _) in enumerate(launches):
+        space = pymunk.Space()
+        space.gravity = (0.0, -court.gravity)
+        body = pymunk.Body(1.0, 1.0)
+        body.position, body.velocity = (x, y), (vx, vy)
+        space.add(body, pymunk.Circle(body, court.ball_radius))
+        for k in range(200):
+            space.step(court.substep_dt)
+            assert tuple(body.position) == tuple(path[k, b])
+
+
+def test_batched_check_agrees_with_the_env():
+    env = Tennis2DEnv(control="pose")
+    rng = np.random.default_rng(3)
+    conditions = env.launch_ranges.sample(rng, 240)
+    # Half the poses are searched to intercept, half are random (mostly misses).
+    poses, found = find_intercepting_poses(env.arm, conditions[:120], rng)
+    poses = np.where(found[:, None], poses, env.arm.sample_poses(rng, 120))
+    poses = np.concatenate([poses, env.arm.sample_poses(rng, 120)])
+    held, reported = [], []
+    for condition, pose in zip(conditions, poses, strict=True):
+        pose, info = held_episode(env, condition, pose)
+        held.append(pose)
+        reported.append(info["intercepted"])
+    result = check_interception(env.arm, np.array(held), conditions, env.court)
+    reported = np.array(reported)
+    assert 60 < reported.sum() < 200  # both outcomes are well represented
+    np.testing.assert_array_equal(result.intercepted, reported)
+
+
+def test_fast_balls_never_pass_through_a_held_bat():
+    """Balls fired at the bat centre, faster than any launch, from many directions."""
+    env = Tennis2DEnv(control="pose")
+    arm = env.arm
+    pose = arm.clip(arm.denormalize(np.array([0.55, -0.2, 0.3, 0.4], dtype=np.float32)))
+    kin = arm.forward_kinematics(pose)
+    centre, along = kin.bat_center, (kin.bat_tip - kin.effector) / arm.bat_length
+    normal = np.array([-along[1], along[0]])
+    if normal[0] > 0:  # face the wall side, away from the links
+        normal = -normal
+    ranges = env.launch_ranges
+    speed = 1.5 * np.hypot(ranges.vx[1], ranges.vy[1])
+    hits = 0
+    angles = np.linspace(-0.8, 0.8, 25)  # wider angles from the effector side meet a link
+    offsets = np.linspace(-0.4, 0.4, 5) * arm.bat_length
+    for angle in angles:
+        for offset in offsets:
+            direction = np.cos(angle) * -normal + np.sin(angle) * along
+            aim = centre + offset * along
+            start = aim - 0.5 * direction
+            t = 0.5 / speed
+            velocity = speed * direction + np.array([0.0, 0.5 * env.court.gravity * t])
+            condition = [*start, *velocity, 1.0]
+            _, info = held_episode(env, condition, pose)
+            hits += info["bat_contact"]
+    assert hits == angles.size * offsets.size
+
+
+def test_check_scores_500_launches_well_under_a_second():
+    arm = ArmSpec.default(5)
+    rng = np.random.default_rng(0)
+    launches = LaunchRanges().sample(rng, 500)
+    poses = arm.sample_poses(rng, 500)
+    check_interception(arm, poses, launches)  # warm up
+    start = time.perf_counter()
+    result = check_interception(arm, poses, launches)
+    assert time.perf_counter() - start < 0.5
+    assert result.intercepted.shape == (500,)
+
+
+def test_check_rejects_bad_shapes():
+    arm = ArmSpec.default(4)
+    with pytest.raises(ValueError, match="launches"):
+        check_interception(arm, np.zeros((3, 4)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="poses"):
+        check_interception(arm, np.zeros((3, 5)), np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="finite"):
+        check_interception(arm, np.full((1, 4), np.nan), np.ones((1, 4)))
+
+
+def test_tennis_is_well_posed():
+    """Most launches can be intercepted by some pose; no fixed pose intercepts many.
+
+    The best fixed poses are picked on one sample of launches and scored on another, so the
+    score is not inflated by picking the luckiest pose for a small sample.
+    """
+    rng = np.random.default_rng(11)
+    search, held_out = LaunchRanges().sample(rng, 200), LaunchRanges().sample(rng, 500)
+    for n_joints in (4, 5):
+        arm = ArmSpec.default(n_joints)
+        poses, found = find_intercepting_poses(arm, search, rng)
+        assert found.mean() >= 0.98
+        candidates = np.concatenate([poses[found], arm.sample_poses(rng, 50)])
+        best = candidates[np.argsort(fixed_pose_rates(arm, candidates, search))[-10:]]
+        rates = fixed_pose_rates(arm, best, held_out)
+        assert 0.1 < rates.max() <= 0.25

@@ -1,0 +1,89 @@
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import coachgan_envs  # noqa: F401
+from coachgan_envs import Tennis2DEnv
+from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.wrappers import ISVRecorder
+
+
+def colour_present(frame: np.ndarray, rgb: tuple[int, int, int]) -> bool:
+    return bool(np.any(np.all(frame == np.array(rgb, dtype=np.uint8), axis=-1)))
+
+
+def test_rgb_array_draws_the_scene_without_a_display():
+    env = gym.make("Tennis2D-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.shape[:2] == (400, 640)
+    from coachgan_envs.tennis import render
+
+    for colour in (render._BALL, render._BAT, render._TARGET, render._LINK, render._FLOOR):
+        assert colour_present(frame, colour), colour
+    assert not np.array_equal(first, frame)  # the ball and the arm moved
+    env.close()
+
+
+def test_human_mode_opens_a_window(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", os.environ.get("SDL_VIDEODRIVER", "dummy"))
+    env = gym.make("Tennis2D-v0", render_mode="human")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    import pygame
+
+    assert pygame.display.get_surface() is not None
+    assert pygame.display.get_surface().get_size() == (640, 400)
+    env.close()
+    assert not pygame.display.get_init()
+
+
+def test_render_without_mode_warns_and_returns_none():
+    env = Tennis2DEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+def test_recorder_rows_match_the_episode_infos(tmp_path):
+    env = ISVRecorder(gym.make("Tennis2D-v0", n_joints=5, control="pose"))
+    env.reset(seed=0)
+    last_infos = []
+    while len(last_infos) < 40:
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
+            last_infos.append(info)
+            env.reset()
+    env.reset()  # an unfinished episode is not recorded
+    ds = env.dataset()
+    assert len(ds) == env.n_episodes == 40
+    assert ds.n_joints == 5 and ds.arm["n_joints"] == 5
+    assert ds.metadata["env_id"] == "Tennis2D-v0" and ds.metadata["control"] == "pose"
+    for i, info in enumerate(last_infos):
+        np.testing.assert_array_equal(ds.condition[i], info["condition"])
+        assert ds.intercepted[i] == info["intercepted"]
+        assert ds.success[i] == info["is_success"]
+        assert ds.contact_step[i] == info["contact_step"]
+        if info["bat_contact"]:
+            np.testing.assert_array_equal(ds.bat_position[i], info["bat_position"])
+            np.testing.assert_array_equal(ds.rebound_velocity[i], info["rebound_velocity"])
+        else:
+            assert np.all(np.isnan(ds.bat_position[i]))
+    assert len(env.dataset(start=30)) == 10
+
+    path = env.save(tmp_path / "isv")
+    loaded = ISVDataset.load(path)
+    assert loaded.equals(ds)
+    env.clear()
+    assert env.n_episodes == 0
+
+
+def test_recorder_refuses_other_envs():
+    with pytest.raises(TypeError, match="Tennis2D"):
+        ISVRecorder(gym.make("Pendulum-v1"))
