@@ -8,9 +8,16 @@ from gymnasium.envs.registration import register, registry
 
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
-from coachgan_envs.tennis.env import Tennis2DEnv
+from coachgan_envs.tennis.env import Tennis2DEnv, condition_from_observation
 
-__all__ = ["ArmSpec", "CONDITION_NAMES", "Court", "LaunchRanges", "Tennis2DEnv"]
+__all__ = [
+    "ArmSpec",
+    "CONDITION_NAMES",
+    "Court",
+    "LaunchRanges",
+    "Tennis2DEnv",
+    "condition_from_observation",
+]
 __version__ = "0.1.0"
 
 if "Tennis2D-v0" not in registry:

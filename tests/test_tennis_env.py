@@ -10,6 +10,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import coachgan_envs  # noqa: F401  (registers the ids)
 from coachgan_envs import Tennis2DEnv
+from coachgan_envs.tennis.env import condition_from_observation
 from coachgan_envs.tennis.solver import find_intercepting_poses
 
 
@@ -71,8 +72,9 @@ def test_observation_layout():
     np.testing.assert_allclose(obs[n : 2 * n], np.sin(q), atol=1e-6)
     np.testing.assert_array_equal(obs[2 * n : 3 * n], 0.0)
     np.testing.assert_allclose(obs[3 * n : 3 * n + 4], c[:4], rtol=1e-6)  # the ball starts there
-    assert obs[3 * n + 4] == pytest.approx(c[4])
-    np.testing.assert_allclose(obs[3 * n + 5 :], c[:4], rtol=1e-6)
+    np.testing.assert_allclose(obs[3 * n + 4 :], c, rtol=1e-6)
+    np.testing.assert_array_equal(condition_from_observation(obs), obs[-5:])
+    np.testing.assert_allclose(condition_from_observation(obs[None]), c[None], rtol=1e-6)
     np.testing.assert_array_equal(info["condition"], c)
     assert obs.dtype == np.float32
     assert np.all(env.condition_space.low <= c) and np.all(c <= env.condition_space.high)
@@ -81,7 +83,7 @@ def test_observation_layout():
     obs, *_ = env.step(action)
     np.testing.assert_allclose(obs[2 * n : 3 * n], 0.5 * env.max_joint_speed, rtol=1e-6)
     np.testing.assert_allclose(obs[3 * n : 3 * n + 4], env.ball_state, rtol=1e-6)
-    np.testing.assert_allclose(obs[3 * n + 5 :], c[:4], rtol=1e-6)  # the condition stays
+    np.testing.assert_allclose(obs[3 * n + 4 :], c, rtol=1e-6)  # the condition stays
 
 
 def test_same_seed_same_trajectory_bit_for_bit():
@@ -228,7 +230,9 @@ def test_interception_reward_and_isv_info():
         for _ in range(150):
             obs, reward, terminated, truncated, info = env.step(action)
             total += reward
-            assert reward == pytest.approx(info["reward_height"] + info["reward_wall"])
+            terms = info["reward_height"] + info["reward_contact"] + info["reward_wall"]
+            assert reward == pytest.approx(terms)
+            assert info["reward_contact"] == 0.0  # contact_bonus is off by default
             if before is None and info["bat_contact"]:
                 before = info
             if terminated:
@@ -249,6 +253,24 @@ def test_interception_reward_and_isv_info():
         else:
             assert info["reward_wall"] == 0.0 and "wall_impact_height" not in info
     assert successes > 0
+
+
+def test_contact_bonus_is_paid_once_on_the_interception_step():
+    env = Tennis2DEnv(control="pose", contact_bonus=0.5)
+    rng = np.random.default_rng(5)
+    conditions = env.launch_ranges.sample(rng, 5)
+    poses, found = find_intercepting_poses(env.arm, conditions, rng)
+    action, pose = as_action(env, poses[found][0])
+    env.reset(seed=0, options={"condition": conditions[found][0], "joint_angles": pose})
+    bonuses = []
+    for _ in range(150):
+        _, _, terminated, _, info = env.step(action)
+        bonuses.append(info["reward_contact"])
+        if terminated:
+            break
+    assert info["intercepted"]
+    assert bonuses.count(0.5) == 1 and bonuses.index(0.5) == info["contact_step"]
+    assert sum(bonuses) == 0.5
 
 
 def test_a_missed_ball_ends_on_the_floor_without_contact():

@@ -25,6 +25,15 @@ _set_velocity = pymunk.Body.velocity.fset
 _set_angular_velocity = pymunk.Body.angular_velocity.fset
 
 
+N_CONDITION = len(CONDITION_NAMES)
+
+
+def condition_from_observation(obs: np.ndarray) -> np.ndarray:
+    """The launch condition ``(x, y, vx, vy, target_height)``: the last entries of a Tennis2D
+    observation, or of a batch of them."""
+    return obs[..., -N_CONDITION:]
+
+
 class Tennis2DEnv(gym.Env):
     """A planar serial arm with a bat must intercept a ball and send it back to a wall target.
 
@@ -60,19 +69,22 @@ class Tennis2DEnv(gym.Env):
     ``2n : 3n``                     joint speeds                               rad/s
     ``3n : 3n+2``                   ball position (x, y)                       m
     ``3n+2 : 3n+4``                 ball velocity (vx, vy)                     m/s
-    ``3n+4``                        target height on the wall                  m
-    ``3n+5 : 3n+9``                 launch state (x, y, vx, vy) of the episode m, m/s
+    ``3n+4 : 3n+8``                 launch state (x, y, vx, vy) of the episode m, m/s
+    ``3n+8``                        target height on the wall                  m
     ==============================  =========================================  =====
 
     The last five entries, in the order of :data:`CONDITION_NAMES`, are the launch condition
-    ``c`` of the paper's conditional GAN; ``env.unwrapped.condition`` gives it in float64.
+    ``c`` of the paper's conditional GAN (:func:`condition_from_observation` reads them);
+    ``env.unwrapped.condition`` gives it in float64.
 
     ## Rewards
 
     The paper's equation 6, ``r = alpha * [ball above height_threshold]
     + c_wall * (beta + gamma * exp(-d))``: ``c_wall`` is 1 on the step the ball strikes the wall
     after a bat contact, ``d`` is the distance (m) between that impact and the target height.
-    ``info["reward_height"]`` and ``info["reward_wall"]`` hold the two terms.
+    An optional shaping term ``contact_bonus`` (0 by default, so eq. 6 exactly) is paid on the
+    step the ball is intercepted. ``info["reward_height"]``, ``info["reward_contact"]`` and
+    ``info["reward_wall"]`` hold the terms.
 
     ## Episode end
 
@@ -90,9 +102,10 @@ class Tennis2DEnv(gym.Env):
 
     ## Well posed
 
-    Measured with ``benchmarks/tennis_well_posed.py`` (1000 launches, seed 0): for the default
-    4-joint arm, 99.8% of launches can be intercepted by some pose and the best fixed pose found
-    intercepts 22.3%; for the 5-joint arm 99.9% and 22.5%.
+    Measured with ``benchmarks/tennis_well_posed.py --launches 1000`` (seed 0): some pose
+    intercepts 99.4% of the launches for the default 4-joint arm and 99.5% for the 5-joint arm;
+    the best fixed pose found intercepts 21.3% (4 joints) and 21.1% (5 joints) of the launches
+    it was picked on, 17.9% and 20.2% of as many held-out launches.
 
     ## Arguments
 
@@ -105,7 +118,7 @@ class Tennis2DEnv(gym.Env):
     - ``launch_x``, ``launch_y``, ``launch_vx``, ``launch_vy``, ``target_height``: ``(low, high)``
       uniform ranges of the launch condition (defaults in :class:`LaunchRanges`).
     - ``alpha`` (0.01), ``beta`` (1.0), ``gamma`` (2.0), ``height_threshold`` (0.3 m): reward
-      constants.
+      constants of eq. 6; ``contact_bonus`` (0.0): reward for intercepting the ball.
     - ``max_joint_speed`` (8.0 rad/s): the speed of a joint at action 1 (velocity control), the
       controller's speed limit (pose control).
     - ``reset_noise_scale`` (0.05 rad): uniform noise added to the rest pose (arm straight up)
@@ -134,6 +147,7 @@ class Tennis2DEnv(gym.Env):
         beta: float = 1.0,
         gamma: float = 2.0,
         height_threshold: float = 0.3,
+        contact_bonus: float = 0.0,
         max_joint_speed: float = 8.0,
         reset_noise_scale: float = 0.05,
         physics_substeps: int = 5,
@@ -159,6 +173,7 @@ class Tennis2DEnv(gym.Env):
             "beta": beta,
             "gamma": gamma,
             "height_threshold": height_threshold,
+            "contact_bonus": contact_bonus,
             "reset_noise_scale": reset_noise_scale,
         }.items():
             if isinstance(value, bool) or not isinstance(value, int | float):
@@ -179,6 +194,7 @@ class Tennis2DEnv(gym.Env):
         self.render_mode = render_mode
         self.alpha, self.beta, self.gamma = float(alpha), float(beta), float(gamma)
         self.height_threshold = float(height_threshold)
+        self.contact_bonus = float(contact_bonus)
         self.max_joint_speed = float(max_joint_speed)
         self.reset_noise_scale = float(reset_noise_scale)
 
@@ -334,8 +350,7 @@ class Tennis2DEnv(gym.Env):
         n = self.arm.n_joints
         self._obs_buffer = np.empty(self.observation_space.shape, dtype=np.float32)
         self._obs_buffer[3 * n : 3 * n + 4] = self._condition[:4]  # the ball starts there
-        self._obs_buffer[3 * n + 4] = self._condition[4]
-        self._obs_buffer[3 * n + 5 :] = self._condition[:4]
+        self._obs_buffer[-N_CONDITION:] = self._condition
 
         self._step_count = 0
         self._substep_count = 0
@@ -354,7 +369,7 @@ class Tennis2DEnv(gym.Env):
 
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), self._get_info(0.0, 0.0)
+        return self._get_obs(), self._get_info(0.0, 0.0, 0.0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = self._check_action(action)
@@ -369,6 +384,7 @@ class Tennis2DEnv(gym.Env):
 
         terminated = False
         wall_hit = False
+        was_intercepted = self._isv["intercepted"]
         h = self.court.substep_dt
         for j in range(self.court.substeps):
             self._space.step(h)
@@ -383,6 +399,7 @@ class Tennis2DEnv(gym.Env):
 
         (x, y), (vx, vy) = self._ball.position, self._ball.velocity
         reward_height = self.alpha if y > self.height_threshold else 0.0
+        reward_contact = self.contact_bonus if self._isv["intercepted"] > was_intercepted else 0.0
         reward_wall = 0.0
         if wall_hit:
             offset = abs(self._isv["wall_impact_height"] - self._condition[4])
@@ -392,8 +409,9 @@ class Tennis2DEnv(gym.Env):
 
         if self.render_mode == "human":
             self.render()
-        info = self._get_info(reward_height, reward_wall)
-        return self._get_obs(), reward_height + reward_wall, terminated, False, info
+        info = self._get_info(reward_height, reward_contact, reward_wall)
+        reward = reward_height + reward_contact + reward_wall
+        return self._get_obs(), reward, terminated, False, info
 
     def _handle_contacts(self, q: np.ndarray) -> tuple[bool, bool]:
         """Record the ISV events of one physics step (the arm in pose ``q``); return
@@ -449,9 +467,13 @@ class Tennis2DEnv(gym.Env):
         obs[2 * n : 3 * n] = self._qdot
         return obs.copy()
 
-    def _get_info(self, reward_height: float, reward_wall: float) -> dict[str, Any]:
+    def _get_info(
+        self, reward_height: float, reward_contact: float, reward_wall: float
+    ) -> dict[str, Any]:
         info = {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self._isv.items()}
-        info["reward_height"], info["reward_wall"] = reward_height, reward_wall
+        info["reward_height"] = reward_height
+        info["reward_contact"] = reward_contact
+        info["reward_wall"] = reward_wall
         return info
 
     def _check_action(self, action: Any) -> np.ndarray:
@@ -467,9 +489,9 @@ class Tennis2DEnv(gym.Env):
 
     def _check_condition(self, condition: Any) -> np.ndarray:
         c = np.asarray(condition, dtype=np.float64)
-        if c.shape != (len(CONDITION_NAMES),) or not np.all(np.isfinite(c)):
+        if c.shape != (N_CONDITION,) or not np.all(np.isfinite(c)):
             raise ValueError(
-                f"options['condition'] must be {len(CONDITION_NAMES)} finite numbers "
+                f"options['condition'] must be {N_CONDITION} finite numbers "
                 f"{CONDITION_NAMES}, got {condition!r}"
             )
         r = self.court.ball_radius
