@@ -1,8 +1,25 @@
 """Stable-Baselines3 plugins of the coachgan project.
 
-This package will hold ``CoachGANStudent``, ``ModelBasedDDPG``, the conditional WGAN-GP teacher,
-the differentiable ISV maps and the teacher-training callbacks; each depends on torch and
-stable-baselines3, which is why they live apart from the torch-free ``coachgan_envs``.
+``CoachGANStudent`` (the CoachGAN transfer), its teacher ``ConditionalWGANGP``, the ISV maps and
+``TeacherTrainingCallback``; ``ModelBasedDDPG`` (model-based actor-critic). They depend on torch
+and stable-baselines3, which is why they live apart from the torch-free ``coachgan_envs``.
 """
 
+from coachgan_sb3.callbacks import TeacherTrainingCallback
+from coachgan_sb3.coachgan import CoachGANPolicy, CoachGANStudent
+from coachgan_sb3.gan import ConditionalWGANGP
+from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor
+from coachgan_sb3.mbddpg import ModelBasedDDPG
+
+__all__ = [
+    "AnalyticFK",
+    "CoachGANPolicy",
+    "CoachGANStudent",
+    "ConditionalWGANGP",
+    "ISVChain",
+    "LearnedFK",
+    "ModelBasedDDPG",
+    "ReboundPredictor",
+    "TeacherTrainingCallback",
+]
 __version__ = "0.1.0"

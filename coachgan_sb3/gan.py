@@ -1,0 +1,379 @@
+"""Conditional WGAN-GP: the CoachGAN teacher critic D_T(c, x) and fake-expert generator G_T(c, z).
+
+Paper equations 4 and 5 (Mounsif et al. 2020, after Gulrajani et al. 2017): the critic minimises
+``E[D(c, G(c, z))] - E[D(c, x)] + lambda * E[(||grad_x D(c, x_hat)|| - 1)^2]`` on interpolates
+``x_hat`` between real and generated samples, taking several steps per generator step; the
+generator minimises ``-E[D(c, G(c, z))]``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
+
+
+def mlp(in_dim: int, out_dim: int, hidden: Sequence[int]) -> nn.Sequential:
+    """A ReLU multilayer perceptron with a linear output layer."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), nn.ReLU()]
+        in_dim = width
+    layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class Standardizer(nn.Module):
+    """Per-feature ``(x - mean) / std``, with statistics fitted once on data (saved as buffers)."""
+
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(dim))
+        self.register_buffer("std", torch.ones(dim))
+
+    def fit(self, data: torch.Tensor) -> None:
+        self.mean.copy_(data.mean(dim=0))
+        self.std.copy_(data.std(dim=0).clamp_min(1e-6))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+    def inverse(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.std + self.mean
+
+
+def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Tensor:
+    """A float32 tensor copy of an array-like (datasets hand out read-only arrays)."""
+    return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
+
+
+def _check_positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+class ConditionalWGANGP(nn.Module):
+    """The CoachGAN teacher: a conditional WGAN-GP on (condition, ISV) pairs.
+
+    The generator proposes samples in its *sample space* (for the kinematic configurations the
+    bat position at contact). An optional frozen ``isv_transform`` maps ``(c, sample)`` to the
+    ISV the critic judges (for the rebound configuration: a rebound predictor turning bat
+    positions into ball rebound velocities); without it the ISV is the sample itself. Inputs are
+    standardised with statistics of the training data, fitted on the first call to :meth:`fit`.
+
+    After training, :meth:`calibrate` records the critic's mean score on expert data and on
+    uninformed guesses, so that :meth:`score` reports a normalised evaluation: 1 on expert ISV
+    and 0 on guesses (the scale of the paper's Figure 7 and the "1" of its eq. 3).
+
+    Args:
+        condition_dim: size of the condition ``c`` (5 for Tennis2D).
+        sample_dim: size of the generator's samples (2 for a bat position).
+        isv_transform: optional module ``(c, sample) -> isv``, kept frozen; it must have
+            ``get_config``/``from_config`` to be saved.
+        latent_dim: size of the generator's Gaussian noise ``z`` (paper: 16).
+        hidden: hidden layer widths of both networks (paper: two layers of 128 ReLU units).
+        gp_weight: gradient-penalty weight lambda (paper: 10).
+        n_critic: critic steps per generator step.
+        learning_rate: Adam learning rate of both networks.
+        betas: Adam betas of both networks.
+        batch_size: samples per critic and generator step.
+        guess_fraction: share of each critic batch's generated samples replaced by uninformed
+            guesses (see :meth:`guesses`). A plain WGAN critic only learns to rank data above
+            the generator's current samples; once those are good, its values away from the
+            data drift, and a student starting far away gets no useful gradient. The guesses
+            keep the whole task space ranked (0 is plain WGAN-GP).
+    """
+
+    def __init__(
+        self,
+        condition_dim: int,
+        sample_dim: int,
+        isv_transform: nn.Module | None = None,
+        latent_dim: int = 16,
+        hidden: Sequence[int] = (128, 128),
+        gp_weight: float = 10.0,
+        n_critic: int = 5,
+        learning_rate: float = 1e-4,
+        betas: tuple[float, float] = (0.5, 0.9),
+        batch_size: int = 256,
+        guess_fraction: float = 0.25,
+    ) -> None:
+        super().__init__()
+        for name, value in (
+            ("condition_dim", condition_dim),
+            ("sample_dim", sample_dim),
+            ("latent_dim", latent_dim),
+            ("n_critic", n_critic),
+            ("batch_size", batch_size),
+        ):
+            _check_positive_int(name, value)
+        if not math.isfinite(gp_weight) or gp_weight < 0:
+            raise ValueError(f"gp_weight must be finite and >= 0, got {gp_weight!r}")
+        if not math.isfinite(learning_rate) or learning_rate <= 0:
+            raise ValueError(f"learning_rate must be > 0, got {learning_rate!r}")
+        if not 0.0 <= guess_fraction < 1.0:
+            raise ValueError(f"guess_fraction must be in [0, 1), got {guess_fraction!r}")
+        self.condition_dim, self.sample_dim, self.latent_dim = condition_dim, sample_dim, latent_dim
+        self.hidden = tuple(int(h) for h in hidden)
+        self.gp_weight, self.n_critic = float(gp_weight), int(n_critic)
+        self.learning_rate, self.betas = float(learning_rate), tuple(float(b) for b in betas)
+        self.batch_size, self.guess_fraction = int(batch_size), float(guess_fraction)
+
+        self.isv_transform = isv_transform
+        if isv_transform is not None:
+            isv_transform.requires_grad_(False)
+            with torch.no_grad():
+                probe = isv_transform(torch.zeros(1, condition_dim), torch.zeros(1, sample_dim))
+            self.isv_dim = int(probe.shape[-1])
+        else:
+            self.isv_dim = sample_dim
+        self.condition_norm = Standardizer(condition_dim)
+        self.sample_norm = Standardizer(sample_dim)
+        self.isv_norm = Standardizer(self.isv_dim)
+        self.critic = mlp(condition_dim + self.isv_dim, 1, self.hidden)
+        self.generator = mlp(condition_dim + latent_dim, sample_dim, self.hidden)
+        self.critic_optimizer = torch.optim.Adam(
+            self.critic.parameters(), lr=learning_rate, betas=self.betas
+        )
+        self.generator_optimizer = torch.optim.Adam(
+            self.generator.parameters(), lr=learning_rate, betas=self.betas
+        )
+        # Mean critic scores on expert data and on guesses (set by calibrate) and whether the
+        # standardisers were fitted; buffers, so they travel with the state dict.
+        self.register_buffer("reference_scores", torch.tensor([1.0, 0.0]))
+        self.register_buffer("fitted", torch.tensor(False))
+        self.register_buffer("guess_box", torch.zeros(2, sample_dim))
+        self.history: dict[str, list[float]] = {
+            "step": [],
+            "critic_loss": [],
+            "generator_loss": [],
+            "wasserstein": [],
+            "gradient_penalty": [],
+        }
+
+    # --- configuration -------------------------------------------------------------------------
+
+    def get_config(self) -> dict[str, Any]:
+        return {
+            "condition_dim": self.condition_dim,
+            "sample_dim": self.sample_dim,
+            "isv_transform": None
+            if self.isv_transform is None
+            else module_spec(self.isv_transform),
+            "latent_dim": self.latent_dim,
+            "hidden": list(self.hidden),
+            "gp_weight": self.gp_weight,
+            "n_critic": self.n_critic,
+            "learning_rate": self.learning_rate,
+            "betas": list(self.betas),
+            "batch_size": self.batch_size,
+            "guess_fraction": self.guess_fraction,
+        }
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> ConditionalWGANGP:
+        config = dict(config)
+        spec = config.pop("isv_transform")
+        config["betas"] = tuple(config["betas"])
+        return cls(isv_transform=None if spec is None else build_module(spec), **config)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the configuration and weights atomically (optimiser state is not kept)."""
+        return save_module(self, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> ConditionalWGANGP:
+        module = load_module(path)
+        if not isinstance(module, cls):
+            raise ValueError(f"{path} holds a {type(module).__name__}, not a {cls.__name__}")
+        return module
+
+    # --- the two networks ------------------------------------------------------------------------
+
+    def isv(self, c: torch.Tensor, samples: torch.Tensor) -> torch.Tensor:
+        """The ISV the critic judges for generator-space samples (through the transform)."""
+        return samples if self.isv_transform is None else self.isv_transform(c, samples)
+
+    def critic_value(self, c: torch.Tensor, isv: torch.Tensor) -> torch.Tensor:
+        """Raw critic score ``D(c, x)`` of ISV ``x`` (physical units), shape ``(B,)``."""
+        return self.critic(torch.cat([self.condition_norm(c), self.isv_norm(isv)], dim=-1))[..., 0]
+
+    def score(self, c: torch.Tensor, isv: torch.Tensor) -> torch.Tensor:
+        """Normalised critic score: 1 on average for expert ISV, 0 for uninformed guesses."""
+        real, uninformed = self.reference_scores
+        return (self.critic_value(c, isv) - uninformed) / (real - uninformed)
+
+    def generate(self, c: torch.Tensor, z: torch.Tensor | None = None) -> torch.Tensor:
+        """Fake-expert samples ``G(c, z)`` in physical units; ``z ~ N(0, I)`` when not given."""
+        if z is None:
+            z = torch.randn(c.shape[0], self.latent_dim, device=c.device)
+        out = self.generator(torch.cat([self.condition_norm(c), z], dim=-1))
+        return self.sample_norm.inverse(out)
+
+    # --- training --------------------------------------------------------------------------------
+
+    def guesses(self, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        """``n`` uninformed samples: uniform in the box around the training samples, enlarged
+        by half its size each way."""
+        low, high = self.guess_box
+        return low + (high - low) * torch.rand(n, self.sample_dim, generator=generator)
+
+    def _critic_step(
+        self, c_n: torch.Tensor, real: torch.Tensor, fake: torch.Tensor, eps: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One critic update (eq. 4 and 5); returns ``(loss, d_real - d_fake, penalty)``."""
+        b = real.shape[0]
+        x_hat = (eps * real + (1 - eps) * fake).requires_grad_(True)
+        # Real, fake and interpolated rows in one forward pass: the nets are small, so the
+        # number of calls, not their size, sets the time.
+        out = self.critic(torch.cat([c_n.repeat(3, 1), torch.cat([real, fake, x_hat])], dim=-1))
+        d_real, d_fake = out[:b].mean(), out[b : 2 * b].mean()
+        (grad,) = torch.autograd.grad(out[2 * b :].sum(), x_hat, create_graph=True)
+        penalty = ((grad.norm(dim=-1) - 1.0) ** 2).mean()
+        loss = d_fake - d_real + self.gp_weight * penalty
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.critic_optimizer.step()
+        return loss, d_real - d_fake, penalty
+
+    def fit(
+        self,
+        conditions: np.ndarray,
+        samples: np.ndarray,
+        n_steps: int,
+        callback: Callable[[int, dict[str, float]], None] | None = None,
+        log_every: int = 50,
+        generator: torch.Generator | None = None,
+    ) -> dict[str, list[float]]:
+        """Train on expert pairs for ``n_steps`` generator steps (each after ``n_critic`` critic
+        steps) and calibrate the normalised score on the same data.
+
+        Args:
+            conditions: ``(n, condition_dim)`` expert conditions.
+            samples: ``(n, sample_dim)`` expert samples (e.g. bat positions at contact).
+            n_steps: generator steps.
+            callback: called as ``callback(step, losses)`` every ``log_every`` steps (losses
+                averaged since the last call); e.g. to log to SB3's logger or a progress bar.
+            log_every: steps between records of :attr:`history`.
+            generator: torch random generator for batches, noise and interpolation.
+        """
+        c_all = as_float_tensor(conditions)
+        x_all = as_float_tensor(samples)
+        if c_all.ndim != 2 or c_all.shape[1] != self.condition_dim:
+            raise ValueError(
+                f"conditions must have shape (n, {self.condition_dim}), got {tuple(c_all.shape)}"
+            )
+        if x_all.shape != (c_all.shape[0], self.sample_dim):
+            raise ValueError(
+                f"samples must have shape ({c_all.shape[0]}, {self.sample_dim}), "
+                f"got {tuple(x_all.shape)}"
+            )
+        if c_all.shape[0] < 2 or not (torch.isfinite(c_all).all() and torch.isfinite(x_all).all()):
+            raise ValueError("conditions and samples must hold at least 2 finite rows")
+        _check_positive_int("n_steps", n_steps)
+        with torch.no_grad():
+            if not self.fitted:
+                self.condition_norm.fit(c_all)
+                self.sample_norm.fit(x_all)
+                self.isv_norm.fit(self.isv(c_all, x_all))
+                low, high = x_all.min(dim=0).values, x_all.max(dim=0).values
+                self.guess_box.copy_(torch.stack([1.5 * low - 0.5 * high, 1.5 * high - 0.5 * low]))
+                self.fitted.fill_(True)
+            c_n_all = self.condition_norm(c_all)
+            real_all = self.isv_norm(self.isv(c_all, x_all))
+
+        n, b = c_all.shape[0], self.batch_size
+        sums = dict.fromkeys(
+            ("critic_loss", "generator_loss", "wasserstein", "gradient_penalty"), 0.0
+        )
+        count = 0
+
+        n_guesses = round(b * self.guess_fraction)
+
+        def fake_isv(c: torch.Tensor, c_n: torch.Tensor, guesses: int = 0) -> torch.Tensor:
+            z = torch.randn(c.shape[0], self.latent_dim, generator=generator)
+            fake = self.sample_norm.inverse(self.generator(torch.cat([c_n, z], dim=-1)))
+            if guesses:
+                fake = torch.cat([self.guesses(guesses, generator), fake[guesses:]])
+            return self.isv_norm(self.isv(c, fake))
+
+        start = len(self.history["step"]) and self.history["step"][-1]
+        for step in range(1, n_steps + 1):
+            for _ in range(self.n_critic):
+                idx = torch.randint(n, (b,), generator=generator)
+                c, c_n, real = c_all[idx], c_n_all[idx], real_all[idx]
+                with torch.no_grad():
+                    fake = fake_isv(c, c_n, n_guesses)
+                eps = torch.rand(b, 1, generator=generator)
+                critic_loss, wasserstein, gp = self._critic_step(c_n, real, fake, eps)
+
+            idx = torch.randint(n, (b,), generator=generator)
+            c, c_n = c_all[idx], c_n_all[idx]
+            generator_loss = -self.critic(torch.cat([c_n, fake_isv(c, c_n)], dim=-1)).mean()
+            self.generator_optimizer.zero_grad(set_to_none=True)
+            generator_loss.backward()
+            self.generator_optimizer.step()
+
+            sums["critic_loss"] += critic_loss.item()
+            sums["generator_loss"] += generator_loss.item()
+            sums["wasserstein"] += wasserstein.item()
+            sums["gradient_penalty"] += gp.item()
+            count += 1
+            if step % log_every == 0 or step == n_steps:
+                losses = {k: v / count for k, v in sums.items()}
+                self.history["step"].append(start + step)
+                for k, v in losses.items():
+                    self.history[k].append(v)
+                if callback is not None:
+                    callback(start + step, losses)
+                sums = dict.fromkeys(sums, 0.0)
+                count = 0
+        self.calibration = self.calibrate(conditions, samples, generator=generator)
+        return self.history
+
+    @torch.no_grad()
+    def calibrate(
+        self, conditions: np.ndarray, samples: np.ndarray, generator: torch.Generator | None = None
+    ) -> dict[str, float]:
+        """Fix the scale of :meth:`score` from the critic's mean raw scores on expert pairs
+        (score 1) and on uninformed guesses (score 0): samples drawn uniformly from the box
+        around the expert samples, enlarged by half its size each way.
+
+        A trained critic scores the fake expert about as high as the expert (that is what the
+        generator is trained for), so the fake expert cannot serve as the zero; its normalised
+        score is returned as ``fake`` for diagnosis.
+        """
+        c = as_float_tensor(conditions)
+        x = as_float_tensor(samples)
+        guess = self.guesses(x.shape[0], generator)
+        z = torch.randn(c.shape[0], self.latent_dim, generator=generator)
+        real = self.critic_value(c, self.isv(c, x)).mean()
+        uninformed = self.critic_value(c, self.isv(c, guess)).mean()
+        fake = self.critic_value(c, self.isv(c, self.generate(c, z))).mean()
+        if not real > uninformed:
+            # Early in training (e.g. the first round of a TeacherTrainingCallback) the critic
+            # may not rank the data yet; keep the previous scale rather than invert it.
+            warnings.warn(
+                f"the critic scores uniform guesses ({uninformed.item():.4g}) at least as high as "
+                f"expert data ({real.item():.4g}); the normalised score keeps its previous scale. "
+                "Train longer or check the data.",
+                stacklevel=2,
+            )
+        else:
+            self.reference_scores.copy_(torch.stack([real, uninformed]))
+        ref_real, ref_zero = self.reference_scores
+        return {
+            "real": ((real - ref_zero) / (ref_real - ref_zero)).item(),
+            "uninformed": ((uninformed - ref_zero) / (ref_real - ref_zero)).item(),
+            "fake": ((fake - ref_zero) / (ref_real - ref_zero)).item(),
+        }

@@ -1,0 +1,279 @@
+"""Differentiable ISV maps R_ISV: from a student's joint angles to what the teacher judges.
+
+The three configurations of the CoachGAN paper, section 4.2:
+
+1. :class:`AnalyticFK` (actual kinematics): the bat position from the arm's own forward
+   kinematics, no trainable parameters.
+2. :class:`LearnedFK` (approximated kinematics): an MLP fitted to the arm's forward kinematics on
+   random poses, without any task interaction.
+3. :class:`ReboundPredictor` (ball rebound speed): the ball's velocity just after contact from
+   ``(condition, bat position)``, fitted on recorded contacts; :class:`ISVChain` puts it behind a
+   kinematics map.
+
+Every map is called as ``isv_map(condition, joint_angles)`` on batches of torch tensors and
+can be saved by :mod:`coachgan_sb3.serialization` (``get_config``/``from_config``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.tennis.court import Court
+from coachgan_envs.tennis.interception import ball_paths
+from coachgan_sb3.gan import Standardizer, as_float_tensor, mlp
+from coachgan_sb3.serialization import build_module, module_spec
+
+
+class AnalyticFK(nn.Module):
+    """Bat centre of ``arm`` for joint angles ``q``: :meth:`ArmSpec.forward_kinematics` in torch.
+
+    Reads the link lengths, base and bat length from the same :class:`ArmSpec` as the
+    simulator, and is held against it by the tests.
+    """
+
+    def __init__(self, arm: ArmSpec) -> None:
+        super().__init__()
+        self.arm = arm
+        self.register_buffer("lengths", torch.tensor(arm.link_lengths, dtype=torch.float64))
+        self.register_buffer("base", torch.tensor(arm.base, dtype=torch.float64))
+
+    def get_config(self) -> dict[str, Any]:
+        return {"arm": self.arm.to_dict()}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> AnalyticFK:
+        return cls(ArmSpec.from_dict(config["arm"]))
+
+    def forward(self, condition: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+        lengths, base = self.lengths.to(q.dtype), self.base.to(q.dtype)
+        angles = torch.cumsum(q, dim=-1)
+        units = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1)
+        effector = base + (units * lengths[:, None]).sum(dim=-2)
+        return effector + 0.5 * self.arm.bat_length * units[..., -1, :]
+
+
+class LearnedFK(nn.Module):
+    """An MLP approximating the bat centre of an arm from its joint angles.
+
+    The angles enter scaled to their limits and as their cosines and sines: the map it learns
+    is a sum of trigonometric terms, and the features make that a small network's job.
+
+    Args:
+        arm: the arm whose kinematics is learned (it supplies the joint limits that scale the
+            input, and the poses to fit on).
+        hidden: hidden layer widths.
+    """
+
+    def __init__(self, arm: ArmSpec, hidden: Sequence[int] = (128, 128, 128)) -> None:
+        super().__init__()
+        self.arm, self.hidden = arm, tuple(int(h) for h in hidden)
+        limits = torch.tensor(arm.limits_array, dtype=torch.float32)
+        self.register_buffer("q_mid", limits.mean(dim=1))
+        self.register_buffer("q_half", 0.5 * (limits[:, 1] - limits[:, 0]))
+        self.output_norm = Standardizer(2)
+        self.net = mlp(3 * arm.n_joints, 2, self.hidden)
+
+    def get_config(self) -> dict[str, Any]:
+        return {"arm": self.arm.to_dict(), "hidden": list(self.hidden)}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> LearnedFK:
+        return cls(ArmSpec.from_dict(config["arm"]), hidden=config["hidden"])
+
+    def _features(self, q: torch.Tensor) -> torch.Tensor:
+        q = q.float()
+        return torch.cat([(q - self.q_mid) / self.q_half, torch.cos(q), torch.sin(q)], dim=-1)
+
+    def forward(self, condition: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+        return self.output_norm.inverse(self.net(self._features(q)))
+
+    def fit(
+        self,
+        n_poses: int = 50_000,
+        n_steps: int = 6_000,
+        batch_size: int = 512,
+        learning_rate: float = 2e-3,
+        seed: int = 0,
+    ) -> dict[str, float]:
+        """Fit on the arm's own forward kinematics at random poses inside the joint limits.
+
+        Returns the fit error in metres on as many held-out random poses: ``mean_error``,
+        ``p95_error`` and ``max_error`` (distance between predicted and true bat centre).
+        """
+        rng = np.random.default_rng(seed)
+        gen = torch.Generator().manual_seed(seed)
+        q = self.arm.sample_poses(rng, 2 * n_poses)
+        x = self.arm.bat_position(q)
+        q_t, x_t = torch.as_tensor(q, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
+        train_q, train_x, test_q, test_x = (
+            q_t[:n_poses],
+            x_t[:n_poses],
+            q_t[n_poses:],
+            x_t[n_poses:],
+        )
+        self.output_norm.fit(train_x)
+        optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
+        for _ in range(n_steps):
+            idx = torch.randint(n_poses, (batch_size,), generator=gen)
+            pred = self.net(self._features(train_q[idx]))
+            loss = ((pred - self.output_norm(train_x[idx])) ** 2).mean()
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            schedule.step()
+        with torch.no_grad():
+            error = (self(None, test_q) - test_x).norm(dim=-1)
+        return {
+            "mean_error": error.mean().item(),
+            "p95_error": error.quantile(0.95).item(),
+            "max_error": error.max().item(),
+        }
+
+
+def free_flight_misses(
+    conditions: np.ndarray,
+    bat_positions: np.ndarray,
+    rng: np.random.Generator,
+    n: int,
+    court: Court | None = None,
+    clearance: float = 0.2,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` bat positions that miss the ball, with the ball's velocity as it passes them.
+
+    Positions are drawn uniformly around the recorded ones (the box enlarged by half its size
+    each way), each with a recorded launch; a position whose distance to the ball's free-flight
+    path stays above ``clearance`` (more than bat, ball and half a bat length) cannot touch it,
+    and the ball's velocity at its closest approach is what "just after contact" means there.
+    Returns ``(conditions, bat_positions, velocities)``.
+    """
+    court = court or Court()
+    low, high = bat_positions.min(axis=0), bat_positions.max(axis=0)
+    low, high = 1.5 * low - 0.5 * high, 1.5 * high - 0.5 * low
+    picks = rng.integers(len(conditions), size=2 * n)
+    c = conditions[picks]
+    p = rng.uniform(low, high, size=(2 * n, 2))
+    path = ball_paths(c, court, 150 * court.substeps)  # (K, 2n, 2)
+    dist = np.linalg.norm(path - p, axis=-1)
+    k = dist.argmin(axis=0)
+    miss = dist[k, np.arange(2 * n)] > clearance
+    t = (k + 1) * court.substep_dt
+    v = np.stack([c[:, 2], c[:, 3] - court.gravity * t], axis=1)
+    return c[miss][:n], p[miss][:n], v[miss][:n]
+
+
+class ReboundPredictor(nn.Module):
+    """Predicts the ball's velocity just after bat contact from ``(condition, bat position)``.
+
+    Fitted on recorded contacts, and (``miss_fraction > 0``) on bat positions that miss the
+    ball, labelled with the ball's unchanged velocity (:func:`free_flight_misses`): trained on
+    contacts alone it answers a plausible rebound for any bat position, even one the ball never
+    reaches, and a student learning through it is rewarded for bats beside the path.
+
+    Args:
+        condition_dim: size of the condition (5 for Tennis2D).
+        hidden: hidden layer widths.
+    """
+
+    def __init__(self, condition_dim: int = 5, hidden: Sequence[int] = (128, 128)) -> None:
+        super().__init__()
+        self.condition_dim, self.hidden = condition_dim, tuple(int(h) for h in hidden)
+        self.condition_norm = Standardizer(condition_dim)
+        self.position_norm = Standardizer(2)
+        self.output_norm = Standardizer(2)
+        self.net = mlp(condition_dim + 2, 2, self.hidden)
+
+    def get_config(self) -> dict[str, Any]:
+        return {"condition_dim": self.condition_dim, "hidden": list(self.hidden)}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> ReboundPredictor:
+        return cls(**config)
+
+    def forward(self, condition: torch.Tensor, bat_position: torch.Tensor) -> torch.Tensor:
+        inputs = torch.cat([self.condition_norm(condition), self.position_norm(bat_position)], -1)
+        return self.output_norm.inverse(self.net(inputs.float()))
+
+    def fit(
+        self,
+        conditions: np.ndarray,
+        bat_positions: np.ndarray,
+        rebound_velocities: np.ndarray,
+        n_steps: int = 4_000,
+        batch_size: int = 256,
+        learning_rate: float = 1e-3,
+        val_fraction: float = 0.2,
+        miss_fraction: float = 0.5,
+        seed: int = 0,
+    ) -> dict[str, float]:
+        """Fit on recorded contacts (plus ``miss_fraction`` times as many misses); returns the
+        validation error on held-out contacts in m/s (``mean_error``, ``p95_error``) and their
+        mean speed (``mean_speed``)."""
+        c, p, v = (as_float_tensor(a) for a in (conditions, bat_positions, rebound_velocities))
+        n = c.shape[0]
+        if n < 10 or p.shape != (n, 2) or v.shape != (n, 2) or c.shape[1] != self.condition_dim:
+            raise ValueError(
+                f"need at least 10 contacts with conditions (n, {self.condition_dim}), bat "
+                f"positions (n, 2) and rebound velocities (n, 2); got {tuple(c.shape)}, "
+                f"{tuple(p.shape)}, {tuple(v.shape)}"
+            )
+        gen = torch.Generator().manual_seed(seed)
+        order = torch.randperm(n, generator=gen)
+        n_val = max(1, round(n * val_fraction))
+        val, train = order[:n_val], order[n_val:]
+        if miss_fraction > 0:
+            rng = np.random.default_rng(seed)
+            extra = free_flight_misses(
+                np.asarray(conditions)[train.numpy()],
+                np.asarray(bat_positions)[train.numpy()],
+                rng,
+                round(miss_fraction * train.numel()),
+            )
+            c, p, v = (
+                torch.cat([t, as_float_tensor(e)]) for t, e in zip((c, p, v), extra, strict=True)
+            )
+            train = torch.cat([train, torch.arange(n, c.shape[0])])
+        self.condition_norm.fit(c[train])
+        self.position_norm.fit(p[train])
+        self.output_norm.fit(v[train])
+        optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
+        for _ in range(n_steps):
+            idx = train[torch.randint(train.numel(), (batch_size,), generator=gen)]
+            inputs = torch.cat([self.condition_norm(c[idx]), self.position_norm(p[idx])], -1)
+            loss = ((self.net(inputs) - self.output_norm(v[idx])) ** 2).mean()
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            schedule.step()
+        with torch.no_grad():
+            error = (self(c[val], p[val]) - v[val]).norm(dim=-1)
+        return {
+            "mean_error": error.mean().item(),
+            "p95_error": error.quantile(0.95).item(),
+            "mean_speed": v[val].norm(dim=-1).mean().item(),
+        }
+
+
+class ISVChain(nn.Module):
+    """``rebound(c, kinematics(c, q))``: a kinematics map followed by a rebound predictor."""
+
+    def __init__(self, kinematics: nn.Module, rebound: ReboundPredictor) -> None:
+        super().__init__()
+        self.kinematics, self.rebound = kinematics, rebound
+
+    def get_config(self) -> dict[str, Any]:
+        return {"kinematics": module_spec(self.kinematics), "rebound": module_spec(self.rebound)}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> ISVChain:
+        return cls(build_module(config["kinematics"]), build_module(config["rebound"]))
+
+    def forward(self, condition: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+        return self.rebound(condition, self.kinematics(condition, q).float())
