@@ -18,22 +18,26 @@ from coachgan_envs.tennis.interception import _flight_window, ball_paths, check_
 def solve_bat_pose(
     arm: ArmSpec,
     bat_center: np.ndarray,
-    bat_angle: np.ndarray,
+    bat_angle: np.ndarray | None,
     q0: np.ndarray,
     iterations: int = 60,
     damping: float = 0.05,
 ) -> np.ndarray:
     """Batched damped-least-squares IK: poses ``(M, n_joints)`` that put the bat centre at
-    ``bat_center (M, 2)`` with the bat pointing along ``bat_angle (M,)``, started from ``q0``."""
+    ``bat_center (M, 2)``, pointing along ``bat_angle (M,)`` (any direction if ``None``), from
+    the start poses ``q0``, inside the joint limits."""
     q = arm.clip(np.array(q0, dtype=np.float64))
-    eye = np.eye(3) * damping**2
+    rows = 2 if bat_angle is None else 3
+    eye = np.eye(rows) * damping**2
     for _ in range(iterations):
         kin = arm.forward_kinematics(q)
-        err_pos = bat_center - kin.bat_center
-        err_ang = np.angle(np.exp(1j * (bat_angle - kin.link_angles[:, -1])))
-        err = np.concatenate([err_pos, err_ang[:, None]], axis=1)
+        err = bat_center - kin.bat_center
         lever = kin.bat_center[:, None, :] - kin.joints[:, :-1, :]  # (M, N, 2)
-        jac = np.stack([-lever[..., 1], lever[..., 0], np.ones(lever.shape[:2])], axis=1)
+        jac = np.stack([-lever[..., 1], lever[..., 0]], axis=1)
+        if bat_angle is not None:
+            err_ang = np.angle(np.exp(1j * (bat_angle - kin.link_angles[:, -1])))
+            err = np.concatenate([err, err_ang[:, None]], axis=1)
+            jac = np.concatenate([jac, np.ones((len(q), 1, arm.n_joints))], axis=1)
         step = np.linalg.solve(jac @ jac.transpose(0, 2, 1) + eye, err[..., None])
         q = arm.clip(q + (jac.transpose(0, 2, 1) @ step)[..., 0])
     return q

@@ -1,0 +1,99 @@
+"""The CoachGAN student's policy: a conditional generator G_S(c, z) of normalised poses."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import Schedule
+
+from coachgan_sb3.gan import mlp
+
+
+class CoachGANPolicy(BasePolicy):
+    """Student generator ``G_S(c, z)``: a launch condition and Gaussian noise to a pose action.
+
+    The condition is read from the last ``len(condition_low)`` entries of the observation (the
+    layout of Tennis2D and of every env this package makes for CoachGAN) and scaled to
+    ``[-1, 1]`` with the env's condition bounds. The output passes through ``tanh``: a pose
+    action in ``[-1, 1]`` (the joint limits), as the env's pose control expects.
+
+    Args:
+        observation_space: the env's observation space.
+        action_space: the env's pose action space, ``Box(-1, 1, (n_joints,))``.
+        lr_schedule: learning rate schedule of the generator's optimiser.
+        condition_low, condition_high: bounds of the condition (the env's ``condition_space``).
+        net_arch: hidden layer widths (paper: two layers of 128 ReLU units).
+        latent_dim: size of the noise ``z`` (paper: 16).
+        optimizer_class, optimizer_kwargs: the generator's optimiser.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        condition_low: Sequence[float],
+        condition_high: Sequence[float],
+        net_arch: Sequence[int] = (128, 128),
+        latent_dim: int = 16,
+        optimizer_class: type[torch.optim.Optimizer] = torch.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+        )
+        low = np.asarray(condition_low, dtype=np.float32)
+        high = np.asarray(condition_high, dtype=np.float32)
+        self.condition_low, self.condition_high = low.tolist(), high.tolist()
+        self.net_arch, self.latent_dim = [int(w) for w in net_arch], int(latent_dim)
+        self.register_buffer("condition_mid", torch.as_tensor((low + high) / 2))
+        self.register_buffer("condition_half", torch.as_tensor(np.maximum((high - low) / 2, 1e-6)))
+        self.generator = mlp(low.size + self.latent_dim, action_space.shape[0], self.net_arch)
+        self.optimizer = self.optimizer_class(
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+
+    @property
+    def condition_dim(self) -> int:
+        return len(self.condition_low)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            condition_low=self.condition_low,
+            condition_high=self.condition_high,
+            net_arch=self.net_arch,
+            latent_dim=self.latent_dim,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            lr_schedule=self._dummy_schedule,
+        )
+        return data
+
+    def generate(self, condition: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """Pose actions in ``[-1, 1]`` for conditions ``(B, condition_dim)`` and noise ``z``."""
+        c = (condition - self.condition_mid) / self.condition_half
+        return torch.tanh(self.generator(torch.cat([c, z], dim=-1)))
+
+    def forward(self, obs: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
+        return self._predict(obs, deterministic)
+
+    def _predict(self, observation: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
+        condition = observation[..., -self.condition_dim :].float()
+        shape = (condition.shape[0], self.latent_dim)
+        # Deterministic: the generator's output at the centre of its noise distribution.
+        z = (
+            torch.zeros(shape, device=self.device)
+            if deterministic
+            else torch.randn(shape, device=self.device)
+        )
+        return self.generate(condition, z)

@@ -1,0 +1,100 @@
+"""Task metrics of the CoachGAN paper: interception score (Figure 11) and wall accuracy."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.tennis.court import Court
+from coachgan_envs.tennis.env import Tennis2DEnv
+from coachgan_envs.tennis.interception import check_interception
+from coachgan_sb3.gan import as_float_tensor
+
+
+def student_poses(
+    student: Any, conditions: np.ndarray, deterministic: bool = False, seed: int = 0
+) -> np.ndarray:
+    """One pose (joint angles, rad) per condition from a CoachGAN student's generator."""
+    policy = student.policy
+    gen = torch.Generator().manual_seed(seed)
+    c = as_float_tensor(conditions, device=policy.device)
+    z = torch.zeros(c.shape[0], policy.latent_dim)
+    if not deterministic:
+        z = torch.randn(c.shape[0], policy.latent_dim, generator=gen)
+    with torch.no_grad():
+        q = student.pose_to_joint_angles(policy.generate(c, z.to(policy.device)))
+    return q.cpu().numpy().astype(np.float64)
+
+
+def first_action_poses(
+    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray
+) -> np.ndarray:
+    """The target pose a pose-control policy commands at the start of each launch."""
+    obs = np.stack([env.reset(options={"condition": c})[0] for c in conditions])
+    actions, _ = model.predict(obs, deterministic=True)
+    return env.arm.clip(env.arm.denormalize(np.clip(actions, -1.0, 1.0)))
+
+
+def interception_score(
+    arm: ArmSpec, poses: np.ndarray, conditions: np.ndarray, court: Court | None = None
+) -> float:
+    """Fraction of launches intercepted with the arm held in the given pose (Figure 11)."""
+    return float(check_interception(arm, poses, conditions, court).intercepted.mean())
+
+
+def play_held_poses(
+    env: Tennis2DEnv, poses: np.ndarray, conditions: np.ndarray
+) -> dict[str, float]:
+    """Play each launch out with the arm held in its pose from the start (pose control).
+
+    Returns the fraction intercepted, the fraction returned to the wall, and the mean distance
+    (m) of the wall impact from the target over the returned balls.
+    """
+    if env.control != "pose":
+        raise ValueError(f"play_held_poses needs a pose-control env, got control={env.control!r}")
+    intercepted, offsets = [], []
+    for pose, condition in zip(poses, conditions, strict=True):
+        action = env.arm.normalize(pose).astype(np.float32)
+        pose = env.arm.clip(env.arm.denormalize(action))  # what the float32 action commands
+        env.reset(options={"condition": condition, "joint_angles": pose})
+        info = _play(env, lambda obs, a=action: a)
+        intercepted.append(info["intercepted"])
+        if info["is_success"]:
+            offsets.append(abs(info["wall_impact_height"] - condition[4]))
+    return _summary(intercepted, offsets)
+
+
+def play_policy(model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray) -> dict[str, float]:
+    """Play each launch out with a policy acting every step (deterministic), from the rest pose;
+    the same summary as :func:`play_held_poses`."""
+    intercepted, offsets = [], []
+    for condition in conditions:
+        obs, _ = env.reset(options={"condition": condition})
+        info = _play(env, lambda o: model.predict(o, deterministic=True)[0], obs)
+        intercepted.append(info["intercepted"])
+        if info["is_success"]:
+            offsets.append(abs(info["wall_impact_height"] - condition[4]))
+    return _summary(intercepted, offsets)
+
+
+def _play(env: Tennis2DEnv, act, obs: np.ndarray | None = None) -> dict[str, Any]:
+    info: dict[str, Any] = {}
+    for _ in range(150):  # the registered episode length
+        obs, _, terminated, _, info = env.step(act(obs))
+        if terminated:
+            break
+    return info
+
+
+def _summary(intercepted: list[bool], offsets: list[float]) -> dict[str, float]:
+    n = len(intercepted)
+    return {
+        "interception": float(np.mean(intercepted)) if n else math.nan,
+        "returned": len(offsets) / n if n else math.nan,
+        "wall_error": float(np.mean(offsets)) if offsets else math.nan,
+    }
