@@ -1,0 +1,443 @@
+"""The CoachGAN tennis study: expert, ISV dataset, teachers, three students, baselines, figures.
+
+For every seed: train the 4-joint PPO expert on Tennis2D (pose control), record its ISV
+dataset, train the teacher (conditional WGAN-GP on bat positions at contact) and the rebound
+teacher (on rebound velocities predicted from bat positions by a predictor fitted on held-bat
+replays of the expert's contacts), then train 5-joint students with
+the three ISV maps of the paper (actual kinematics, approximated kinematics, ball rebound
+speed), none of which ever steps its env. Baselines: the untrained student, the fake-expert
+generator (its bat positions reached by the expert's arm), a student trained by distance to
+the fake expert's ISV (the alternative the paper set aside) and PPO trained from scratch on the
+5-joint arm for as long as the transfer took.
+
+Every model is scored on the same 500 held-out launches: one pose per launch (sampled), arm
+held, ball flown (paper Figure 11); the balls are then played out for the wall accuracy.
+Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
+``OUT/fig8_solutions.png`` and ``OUT/fig11_interception.png``. Usage::
+
+    python benchmarks/coachgan_transfer.py --out runs/transfer            # small, ~10 min
+    python benchmarks/coachgan_transfer.py --out runs/study --preset full  # 3 seeds
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+
+import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
+from coachgan_envs.tennis.interception import ball_paths
+from coachgan_envs.tennis.solver import solve_bat_pose
+from coachgan_sb3 import (
+    AnalyticFK,
+    CoachGANStudent,
+    ConditionalWGANGP,
+    ISVChain,
+    LearnedFK,
+    ReboundPredictor,
+)
+from coachgan_sb3.evaluation import (
+    first_action_poses,
+    interception_score,
+    play_held_poses,
+    play_policy,
+    student_poses,
+)
+from coachgan_sb3.expert import (
+    held_bat_rebounds,
+    observation_normalizer,
+    record_isv,
+    train_expert,
+)
+
+STUDENT_JOINTS = 5
+EXPERT_JOINTS = 4
+HELD_OUT_SEED = 12_345
+
+
+@dataclass
+class Preset:
+    seeds: int
+    expert_steps: int
+    isv_episodes: int
+    teacher_steps: int
+    student_steps: int
+    held_out: int = 500
+    baselines: bool = True
+
+
+PRESETS = {
+    "smoke": Preset(
+        seeds=1,
+        expert_steps=40_960,
+        isv_episodes=400,
+        teacher_steps=20,
+        student_steps=20,
+        held_out=50,
+    ),
+    "small": Preset(
+        seeds=1, expert_steps=600_000, isv_episodes=2000, teacher_steps=1500, student_steps=1500
+    ),
+    "full": Preset(
+        seeds=3, expert_steps=800_000, isv_episodes=4000, teacher_steps=3000, student_steps=3000
+    ),
+}
+
+
+class TimeBudget(BaseCallback):
+    """Stops learning after ``seconds`` of wall-clock time."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__()
+        self.seconds = seconds
+
+    def _on_training_start(self) -> None:
+        self.start = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        return time.perf_counter() - self.start < self.seconds
+
+
+def timed(fn, *args, **kwargs) -> tuple[Any, float]:
+    start = time.perf_counter()
+    result = fn(*args, **kwargs)
+    return result, time.perf_counter() - start
+
+
+def fake_expert_poses(teacher: ConditionalWGANGP, arm: ArmSpec, conditions: np.ndarray, seed: int):
+    """Poses of the expert's arm that put its bat where the fake expert generator says."""
+    gen = torch.Generator().manual_seed(seed)
+    c = torch.as_tensor(conditions, dtype=torch.float32)
+    with torch.no_grad():
+        targets = teacher.generate(c, torch.randn(len(c), teacher.latent_dim, generator=gen))
+    targets = targets.numpy().astype(np.float64)
+    rng = np.random.default_rng(seed)
+    best, best_err = None, np.full(len(c), np.inf)
+    for _ in range(4):  # restarts: keep the pose that gets closest
+        q = solve_bat_pose(arm, targets, None, arm.sample_poses(rng, len(c)), iterations=80)
+        err = np.linalg.norm(arm.bat_position(q) - targets, axis=1)
+        better = err < best_err
+        best = q if best is None else np.where(better[:, None], q, best)
+        best_err = np.minimum(err, best_err)
+    return best
+
+
+def score_poses(name, arm, env, poses, held) -> dict[str, float]:
+    played = play_held_poses(env, poses, held)
+    return {
+        "interception": interception_score(arm, poses, held),
+        **{k: played[k] for k in ("returned", "wall_error")},
+        "held_interception_played": played["interception"],
+    }
+
+
+def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple[dict, dict]:
+    torch.manual_seed(seed)
+    held = LaunchRanges().sample(np.random.default_rng(HELD_OUT_SEED), preset.held_out)
+    arm4, arm5 = ArmSpec.default(EXPERT_JOINTS), ArmSpec.default(STUDENT_JOINTS)
+    env4 = Tennis2DEnv(n_joints=EXPERT_JOINTS, control="pose")
+    env5 = Tennis2DEnv(n_joints=STUDENT_JOINTS, control="pose")
+    results, seconds, extra = {}, {}, {}
+
+    log(f"[seed {seed}] expert: PPO, {preset.expert_steps} steps")
+    expert, seconds["expert"] = timed(
+        train_expert, preset.expert_steps, seed=seed, n_joints=EXPERT_JOINTS, progress_bar=progress
+    )
+    normalize = observation_normalizer(expert)
+    wrapped = _Normalized(expert, normalize)
+    played = play_policy(wrapped, env4, held)
+    results["expert"] = {
+        **played,
+        "held_pose_interception": interception_score(
+            arm4, first_action_poses(wrapped, env4, held), held
+        ),
+    }
+    log(f"  expert: {results['expert']}")
+
+    log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
+    dataset, seconds["isv_dataset"] = timed(record_isv, expert, preset.isv_episodes, seed=seed + 1)
+    data = dataset.intercepted_only()
+    extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
+    artifacts = out / f"seed{seed}"
+    expert.save(artifacts / "expert_ppo.zip")
+    expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
+    dataset.save(artifacts / "isv_dataset.npz")
+
+    log(f"[seed {seed}] teacher: {preset.teacher_steps} steps on {len(data)} contacts")
+    teacher = ConditionalWGANGP(5, 2)
+    _, seconds["teacher"] = timed(
+        teacher.fit, data.condition, data.bat_position, preset.teacher_steps
+    )
+    extra["teacher_calibration"] = teacher.calibration
+    teacher.save(artifacts / "teacher.pt")
+
+    log(f"[seed {seed}] rebound predictor and rebound teacher")
+    rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
+    predictor = ReboundPredictor()
+    extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
+        predictor.fit,
+        rebounds.condition,
+        rebounds.bat_position,
+        rebounds.rebound_velocity,
+        seed=seed,
+    )
+    rebound_teacher = ConditionalWGANGP(5, 2, isv_transform=predictor)
+    _, seconds["rebound_teacher"] = timed(
+        rebound_teacher.fit, rebounds.condition, rebounds.bat_position, preset.teacher_steps
+    )
+    rebound_teacher.save(artifacts / "rebound_teacher.pt")
+
+    learned_fk = LearnedFK(arm5)
+    extra["learned_fk_error_m"], seconds["learned_fk"] = timed(learned_fk.fit, seed=seed)
+
+    def student(teacher, isv_map, loss="wgan"):
+        return CoachGANStudent(
+            "MlpPolicy",
+            gym.make("Tennis2D-v0", n_joints=STUDENT_JOINTS, control="pose"),
+            teacher=teacher,
+            isv_map=isv_map,
+            loss=loss,
+            seed=seed,
+        )
+
+    students = {
+        "untrained_student": (student(teacher, AnalyticFK(arm5)), 0),
+        "actual_kinematics": (student(teacher, AnalyticFK(arm5)), preset.student_steps),
+        "approximated_kinematics": (student(teacher, learned_fk), preset.student_steps),
+        "rebound_speed": (
+            student(rebound_teacher, ISVChain(AnalyticFK(arm5), predictor)),
+            preset.student_steps,
+        ),
+    }
+    if preset.baselines:
+        students["distance_to_fake_expert"] = (
+            student(teacher, AnalyticFK(arm5), loss="distance"),
+            preset.student_steps,
+        )
+        students["normalized_loss_eq3"] = (
+            student(teacher, AnalyticFK(arm5), loss="normalized"),
+            preset.student_steps,
+        )
+    for name, (model, steps) in students.items():
+        log(f"[seed {seed}] student {name}: {steps} steps")
+        seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
+        model.save(artifacts / f"student_{name}.zip")
+        results[name] = score_poses(name, arm5, env5, student_poses(model, held, seed=seed), held)
+        log(f"  {name}: {results[name]}")
+
+    results["fake_expert_generator"] = score_poses(
+        "fake", arm4, env4, fake_expert_poses(teacher, arm4, held, seed), held
+    )
+    seconds["fake_expert_generator"] = seconds["teacher"]
+
+    transfer = seconds["isv_dataset"] + seconds["teacher"] + seconds["actual_kinematics"]
+    extra["transfer_seconds"] = transfer
+    if preset.baselines:
+        log(f"[seed {seed}] PPO from scratch on {STUDENT_JOINTS} joints for {transfer:.0f} s")
+        scratch, seconds["ppo_scratch_5_joints"] = timed(
+            train_expert,
+            10**9,
+            seed=seed,
+            n_joints=STUDENT_JOINTS,
+            callback=TimeBudget(transfer),
+            progress_bar=False,
+        )
+        extra["ppo_scratch_steps"] = int(scratch.num_timesteps)
+        wrapped5 = _Normalized(scratch, observation_normalizer(scratch))
+        results["ppo_scratch_5_joints"] = {
+            **play_policy(wrapped5, env5, held),
+            "held_pose_interception": interception_score(
+                arm5, first_action_poses(wrapped5, env5, held), held
+            ),
+        }
+        log(f"  ppo_scratch_5_joints: {results['ppo_scratch_5_joints']}")
+
+    figures = {
+        "teacher": teacher,
+        "students": {k: m for k, (m, _) in students.items()},
+        "expert": wrapped,
+        "held": held,
+    }
+    return {"results": results, "seconds": seconds, "extra": extra}, figures
+
+
+def _expert_contact(expert, env: Tennis2DEnv, condition: np.ndarray) -> np.ndarray:
+    """Where the expert's bat is when it meets this ball (NaN if it misses)."""
+    obs, _ = env.reset(options={"condition": condition})
+    info = {}
+    for _ in range(150):
+        obs, _, terminated, _, info = env.step(expert.predict(obs)[0])
+        if terminated:
+            break
+    return info.get("bat_position", np.full(2, np.nan))
+
+
+class _Normalized:
+    """A model whose ``predict`` first normalises observations (for a VecNormalize expert)."""
+
+    def __init__(self, model, normalize) -> None:
+        self.model, self.normalize = model, normalize
+
+    def predict(self, obs, deterministic=True):
+        return self.model.predict(self.normalize(obs), deterministic=deterministic)
+
+
+def aggregate(per_seed: list[dict]) -> dict[str, Any]:
+    def stats(values: list[float]) -> dict[str, Any]:
+        arr = np.array(values, dtype=float)
+        return {"mean": float(arr.mean()), "std": float(arr.std()), "per_seed": arr.tolist()}
+
+    out = {}
+    for name in per_seed[0]["results"]:
+        out[name] = {
+            "interception": stats([s["results"][name]["interception"] for s in per_seed]),
+            "train_seconds": stats([s["seconds"].get(name, 0.0) for s in per_seed]),
+            "details": [s["results"][name] for s in per_seed],
+        }
+    return out
+
+
+def make_figures(figs: dict, summary: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    teacher, held = figs["teacher"], figs["held"]
+    h = teacher.history
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(h["step"], h["critic_loss"], label="critic loss")
+    ax.plot(h["step"], h["generator_loss"], label="generator loss")
+    ax.plot(h["step"], h["wasserstein"], label="Wasserstein estimate")
+    ax.set_xlabel("generator step")
+    ax.legend()
+    ax.set_title("Teacher adversarial losses (cf. paper Fig. 6)")
+    fig.tight_layout()
+    fig.savefig(out / "fig6_adversarial_losses.png", dpi=120)
+    plt.close(fig)
+
+    court = Court()
+    env4 = Tennis2DEnv(n_joints=EXPERT_JOINTS, control="pose")
+    expert_bat = [_expert_contact(figs["expert"], env4, c) for c in held[:2]]
+    xs, ys = np.meshgrid(np.linspace(0.8, 4.2, 140), np.linspace(0.0, 2.2, 90))
+    grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for ax, c, bat in zip(axes, held[:2], expert_bat, strict=True):
+        ct = torch.as_tensor(np.repeat(c[None], len(grid), 0), dtype=torch.float32)
+        with torch.no_grad():
+            score = teacher.score(ct, torch.as_tensor(grid, dtype=torch.float32)).numpy()
+        score = (score - score.min()) / (score.max() - score.min())
+        ax.pcolormesh(xs, ys, score.reshape(xs.shape), cmap="viridis", shading="auto")
+        path = ball_paths(c[None], court, 400)[:, 0]
+        ax.plot(path[:, 0], path[:, 1], "w--", lw=1, label="ball path")
+        ax.plot(*bat, "o", color="lime", mec="k", label="expert bat at contact")
+        ax.set_xlim(0.8, 4.2)
+        ax.set_ylim(0, 2.2)
+        ax.set_aspect("equal")
+        ax.legend(loc="upper right", fontsize=7)
+    fig.suptitle("Normalised teacher evaluation of bat positions for two balls (cf. Fig. 7)")
+    fig.tight_layout()
+    fig.savefig(out / "fig7_teacher_map.png", dpi=120)
+    plt.close(fig)
+
+    arm5 = ArmSpec.default(STUDENT_JOINTS)
+    c = held[0]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    path = ball_paths(c[None], court, 400)[:, 0]
+    ax.plot(path[:, 0], path[:, 1], "k--", lw=1, label="ball path")
+    colours = {
+        "untrained_student": "0.6",
+        "actual_kinematics": "tab:blue",
+        "approximated_kinematics": "tab:orange",
+        "rebound_speed": "tab:green",
+    }
+    for name, colour in colours.items():
+        q = student_poses(figs["students"][name], np.repeat(c[None], 2048, 0), seed=1)
+        pos = arm5.bat_position(q)
+        ax.scatter(pos[:, 0], pos[:, 1], s=2, alpha=0.3, color=colour, label=name)
+    ax.plot(*expert_bat[0], "*", ms=14, color="lime", mec="k", label="expert")
+    ax.set_aspect("equal")
+    ax.set_xlim(0.5, 4.2)
+    ax.set_ylim(0, 2.2)
+    ax.legend(fontsize=7, markerscale=4)
+    ax.set_title("2048 sampled student bat positions for one ball (cf. Fig. 8 and 10)")
+    fig.tight_layout()
+    fig.savefig(out / "fig8_solutions.png", dpi=120)
+    plt.close(fig)
+
+    names = list(summary)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
+    means = [summary[n]["interception"]["mean"] for n in names]
+    stds = [summary[n]["interception"]["std"] for n in names]
+    a1.bar(names, means, yerr=stds, color="tab:blue")
+    a1.set_ylabel("interception (500 launches)")
+    a1.set_ylim(0, 1)
+    a2.bar(names, [summary[n]["train_seconds"]["mean"] for n in names], color="tab:gray")
+    a2.set_ylabel("training time (s)")
+    a2.set_yscale("log")
+    for ax in (a1, a2):
+        ax.tick_params(axis="x", rotation=60, labelsize=7)
+    fig.suptitle("Interception performance and training time (cf. Fig. 11)")
+    fig.tight_layout()
+    fig.savefig(out / "fig11_interception.png", dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, default=Path("runs/transfer"))
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="small")
+    parser.add_argument("--seeds", type=int, help="override the preset's number of seeds")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args()
+    torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
+
+    preset = PRESETS[args.preset]
+    if args.seeds is not None:
+        preset.seeds = args.seeds
+    args.out.mkdir(parents=True, exist_ok=True)
+    log_file = (args.out / "log.txt").open("w")
+
+    def log(msg: str) -> None:
+        print(msg, flush=True)
+        log_file.write(msg + "\n")
+        log_file.flush()
+
+    per_seed, figures = [], None
+    for seed in range(preset.seeds):
+        result, figs = run_seed(seed, preset, not args.no_progress, log, args.out)
+        per_seed.append(result)
+        figures = figures or figs
+    summary = aggregate(per_seed)
+    payload = {
+        "command": f"python benchmarks/coachgan_transfer.py --out {args.out} --preset {args.preset}"
+        + (f" --seeds {args.seeds}" if args.seeds is not None else ""),
+        "preset": asdict(preset),
+        "machine": {"python": platform.python_version(), "torch_threads": 1},
+        **summary,
+        "per_seed": per_seed,
+    }
+    (args.out / "results.json").write_text(json.dumps(payload, indent=2))
+    make_figures(figures, summary, args.out)
+
+    expert = summary["expert"]["interception"]["mean"]
+    print(f"\n{'model':<26} {'interception':>13} {'vs expert':>10} {'train s':>9}")
+    for name, row in summary.items():
+        i, t = row["interception"], row["train_seconds"]
+        ratio = i["mean"] / expert
+        print(f"{name:<26} {i['mean']:>7.3f}±{i['std']:.3f} {ratio:>10.2f} {t['mean']:>9.1f}")
+    print(f"wrote {args.out / 'results.json'} and the figures")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,49 @@
+"""The study scripts run end to end on tiny settings and write what they promise (slow)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = (
+    "expert",
+    "untrained_student",
+    "fake_expert_generator",
+    "actual_kinematics",
+    "approximated_kinematics",
+    "rebound_speed",
+)
+
+
+@pytest.mark.slow
+def test_coachgan_transfer_smoke(tmp_path):
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "coachgan_transfer.py"),
+            "--out",
+            str(tmp_path),
+            "--preset",
+            "smoke",
+            "--no-progress",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    results = json.loads((tmp_path / "results.json").read_text())
+    for name in MODELS:
+        for key in ("interception", "train_seconds"):
+            stats = results[name][key]
+            assert set(stats) >= {"mean", "std", "per_seed"} and len(stats["per_seed"]) == 1
+            assert stats["mean"] == stats["per_seed"][0]
+        assert 0.0 <= results[name]["interception"]["mean"] <= 1.0
+    for figure in (
+        "fig6_adversarial_losses",
+        "fig7_teacher_map",
+        "fig8_solutions",
+        "fig11_interception",
+    ):
+        assert (tmp_path / f"{figure}.png").stat().st_size > 10_000

@@ -1,0 +1,172 @@
+"""The CoachGAN building blocks: teacher (conditional WGAN-GP), ISV maps, serialization."""
+
+import numpy as np
+import pytest
+import torch
+
+from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
+from coachgan_envs.tennis.interception import ball_paths
+from coachgan_sb3.gan import ConditionalWGANGP
+from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor, free_flight_misses
+from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
+
+
+def toy_pairs(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Conditions in [0, 1]^5 and samples that are a fixed function of them plus a little noise."""
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(0, 1, (n, 5))
+    x = np.stack([c[:, 0] + c[:, 1], 2 * c[:, 2] - c[:, 3]], axis=1) + rng.normal(0, 0.02, (n, 2))
+    return c, x
+
+
+@pytest.fixture(scope="module")
+def toy_teacher() -> ConditionalWGANGP:
+    torch.manual_seed(0)
+    c, x = toy_pairs(2000)
+    teacher = ConditionalWGANGP(5, 2, hidden=(64, 64), learning_rate=1e-3)
+    teacher.fit(c, x, n_steps=400, generator=torch.Generator().manual_seed(0))
+    return teacher
+
+
+def test_teacher_generator_learns_the_conditional_samples(toy_teacher):
+    c, x = toy_pairs(500, seed=1)
+    ct = torch.as_tensor(c, dtype=torch.float32)
+    untrained = ConditionalWGANGP(5, 2, hidden=(64, 64))
+    untrained.condition_norm.fit(ct)
+    untrained.sample_norm.fit(torch.as_tensor(x, dtype=torch.float32))
+    with torch.no_grad():
+        err = (toy_teacher.generate(ct).numpy() - x).__abs__().mean()
+        err0 = (untrained.generate(ct).numpy() - x).__abs__().mean()
+    assert err < 0.5 * err0
+    assert err < 0.25
+
+
+def test_teacher_scores_expert_pairs_above_guesses_and_mismatched_pairs(toy_teacher):
+    c, x = toy_pairs(500, seed=2)
+    ct, xt = torch.as_tensor(c, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
+    with torch.no_grad():
+        real = toy_teacher.score(ct, xt).mean().item()
+        shuffled = toy_teacher.score(ct, xt[torch.randperm(500)]).mean().item()
+        far = toy_teacher.score(ct, xt + 1.0).mean().item()
+    assert real > shuffled and real > far
+    assert 0.7 < real < 1.3  # calibrated on data from the same distribution
+    history = toy_teacher.history
+    assert len(history["step"]) == 8 and history["step"][-1] == 400
+    assert all(np.isfinite(history[k]).all() for k in history)
+
+
+def test_teacher_save_load_round_trip(toy_teacher, tmp_path):
+    path = toy_teacher.save(tmp_path / "teacher.pt")
+    loaded = ConditionalWGANGP.load(path)
+    c, x = toy_pairs(50, seed=3)
+    ct, xt = torch.as_tensor(c, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
+    z = torch.randn(50, 16)
+    with torch.no_grad():
+        assert torch.equal(loaded.score(ct, xt), toy_teacher.score(ct, xt))
+        assert torch.equal(loaded.generate(ct, z), toy_teacher.generate(ct, z))
+    assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
+
+
+def test_damaged_teacher_file_raises(toy_teacher, tmp_path):
+    path = toy_teacher.save(tmp_path / "teacher.pt")
+    path.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(ValueError, match="not a readable coachgan module file"):
+        ConditionalWGANGP.load(path)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"condition_dim": 0}, "condition_dim"),
+        ({"latent_dim": -1}, "latent_dim"),
+        ({"gp_weight": -1.0}, "gp_weight"),
+        ({"learning_rate": 0.0}, "learning_rate"),
+        ({"n_critic": 0}, "n_critic"),
+    ],
+)
+def test_teacher_bad_arguments_raise(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        ConditionalWGANGP(**{"condition_dim": 5, "sample_dim": 2, **kwargs})
+
+
+def test_teacher_fit_rejects_wrong_shapes():
+    teacher = ConditionalWGANGP(5, 2)
+    with pytest.raises(ValueError, match="conditions"):
+        teacher.fit(np.zeros((10, 4)), np.zeros((10, 2)), n_steps=1)
+    with pytest.raises(ValueError, match="samples"):
+        teacher.fit(np.zeros((10, 5)), np.zeros((9, 2)), n_steps=1)
+
+
+@pytest.mark.parametrize("n_joints", [3, 4, 5, 6])
+def test_analytic_fk_matches_the_simulator(n_joints):
+    """The torch FK against the bat of the pymunk world, on random poses."""
+    env = Tennis2DEnv(n_joints=n_joints, control="pose")
+    fk = AnalyticFK(env.arm)
+    rng = np.random.default_rng(n_joints)
+    for q in env.arm.sample_poses(rng, 20):
+        env.reset(seed=0, options={"joint_angles": q})
+        body = env._links[-1]
+        (bat,) = [s for s in body.shapes if s.radius == env.arm.bat_radius]
+        a, b = body.local_to_world(bat.a), body.local_to_world(bat.b)
+        simulated = (np.array(a) + np.array(b)) / 2
+        torch_fk = fk(None, torch.as_tensor(q[None])).numpy()[0]
+        assert np.abs(torch_fk - simulated).max() < 1e-5
+        np.testing.assert_allclose(torch_fk, env.arm.bat_position(q), atol=1e-12)
+
+
+def test_analytic_fk_is_differentiable():
+    fk = AnalyticFK(ArmSpec.default(4))
+    q = torch.zeros(1, 4, dtype=torch.float64, requires_grad=True)
+    fk(None, q).sum().backward()
+    assert q.grad is not None and torch.all(torch.isfinite(q.grad)) and q.grad.abs().sum() > 0
+    assert list(fk.parameters()) == []
+
+
+def test_learned_fk_fits_the_arm():
+    fk = LearnedFK(ArmSpec.default(5))
+    report = fk.fit(n_poses=10_000, n_steps=1500, seed=0)
+    assert report["mean_error"] < 0.05  # metres, on held-out poses
+    assert report["max_error"] >= report["p95_error"] >= report["mean_error"] > 0
+
+
+def test_rebound_predictor_fits_recorded_contacts():
+    # Contacts of a bat held still are a smooth function of (launch, bat position, bat angle).
+    rng = np.random.default_rng(0)
+    c = rng.uniform(0, 1, (600, 5))
+    p = rng.uniform(0, 1, (600, 2))
+    v = np.stack([-c[:, 2] + p[:, 0], c[:, 3] * p[:, 1]], axis=1)
+    predictor = ReboundPredictor(hidden=(64, 64))
+    report = predictor.fit(c, p, v, n_steps=1500, seed=0, miss_fraction=0.0)
+    assert report["mean_error"] < 0.1 * report["mean_speed"]
+    with pytest.raises(ValueError, match="at least 10 contacts"):
+        predictor.fit(c[:5], p[:5], v[:5])
+
+
+def test_free_flight_misses_keep_clear_of_the_ball():
+    rng = np.random.default_rng(0)
+    conditions = LaunchRanges().sample(rng, 50)
+    positions = rng.uniform([1.0, 0.3], [2.5, 1.6], (50, 2))
+    c, p, v = free_flight_misses(conditions, positions, rng, 200)
+    assert len(c) == len(p) == len(v) > 100
+    court = Court()
+    paths = ball_paths(c, court, 750)
+    distance = np.linalg.norm(paths - p, axis=-1)
+    assert distance.min() > 0.2
+    # The label is the ball's own velocity at its closest approach: vx unchanged, vy falling.
+    k = distance.argmin(axis=0)
+    np.testing.assert_allclose(v[:, 0], c[:, 2])
+    np.testing.assert_allclose(v[:, 1], c[:, 3] - court.gravity * (k + 1) * court.substep_dt)
+
+
+def test_module_specs_rebuild_every_isv_map(tmp_path):
+    arm = ArmSpec.default(3)
+    chain = ISVChain(LearnedFK(arm, hidden=(16,)), ReboundPredictor(hidden=(16,)))
+    path = save_module(chain, tmp_path / "chain.pt")
+    loaded = load_module(path)
+    q = torch.as_tensor(arm.sample_poses(np.random.default_rng(0), 7), dtype=torch.float32)
+    c = torch.rand(7, 5)
+    with torch.no_grad():
+        assert torch.equal(loaded(c, q), chain(c, q))
+    assert isinstance(build_module(module_spec(AnalyticFK(arm))), AnalyticFK)
+    with pytest.raises(ValueError, match="refusing"):
+        build_module({"class": "os:system", "config": {}})

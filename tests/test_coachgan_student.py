@@ -1,0 +1,228 @@
+"""CoachGANStudent on the SB3 API, with a small teacher trained on intercepting poses."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+import coachgan_envs  # noqa: F401
+from coachgan_envs import ArmSpec, LaunchRanges
+from coachgan_envs.tennis.solver import find_intercepting_poses
+from coachgan_envs.wrappers import ISVRecorder
+from coachgan_sb3.callbacks import TeacherTrainingCallback
+from coachgan_sb3.coachgan import CoachGANStudent
+from coachgan_sb3.evaluation import interception_score, student_poses
+from coachgan_sb3.expert import held_bat_rebounds
+from coachgan_sb3.gan import ConditionalWGANGP
+from coachgan_sb3.isv import LearnedFK
+
+
+class StepCounter(gym.Wrapper):
+    """Counts the steps taken through it."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.steps = 0
+
+    def step(self, action):
+        self.steps += 1
+        return self.env.step(action)
+
+
+@pytest.fixture(scope="module")
+def teacher() -> ConditionalWGANGP:
+    """A teacher of 4-joint bat positions that intercept (found by the IK search)."""
+    rng = np.random.default_rng(0)
+    arm = ArmSpec.default(4)
+    launches = LaunchRanges().sample(rng, 600)
+    poses, found = find_intercepting_poses(arm, launches, rng, points_per_path=3, restarts=2)
+    torch.manual_seed(0)
+    teacher = ConditionalWGANGP(5, 2, hidden=(64, 64), learning_rate=5e-4)
+    teacher.fit(launches[found], arm.bat_position(poses[found]), n_steps=300)
+    return teacher
+
+
+def student_env(n_joints=5):
+    return StepCounter(gym.make("Tennis2D-v0", n_joints=n_joints, control="pose"))
+
+
+def test_student_learns_without_stepping_its_env(teacher):
+    env = student_env()
+    student = CoachGANStudent(
+        "MlpPolicy", env, teacher=teacher, seed=0, policy_kwargs={"net_arch": [64, 64]}
+    )
+    held = LaunchRanges().sample(np.random.default_rng(1), 300)
+    arm5 = ArmSpec.default(5)
+    before = interception_score(arm5, student_poses(student, held), held)
+    student.learn(400)
+    after = interception_score(arm5, student_poses(student, held), held)
+    assert env.steps == 0
+    assert student.num_timesteps == 400
+    assert after > before + 0.1
+    c = torch.as_tensor(held, dtype=torch.float32)
+    with torch.no_grad():
+        loss, score = student.student_loss(c, torch.randn(300, 16))
+    assert score.mean() > 0.5
+
+
+@pytest.mark.parametrize("n_joints", [3, 6])
+def test_any_joint_count_learns(teacher, n_joints):
+    student = CoachGANStudent("MlpPolicy", student_env(n_joints), teacher=teacher, seed=0)
+    c = torch.as_tensor(LaunchRanges().sample(np.random.default_rng(2), 256), dtype=torch.float32)
+    z = torch.randn(256, 16)
+    with torch.no_grad():
+        before, _ = student.student_loss(c, z)
+    student.learn(150)
+    with torch.no_grad():
+        after, _ = student.student_loss(c, z)
+    assert after < before
+    action, _ = student.predict(student.env.reset(), deterministic=True)
+    assert action.shape == (1, n_joints) and np.all(np.abs(action) <= 1)
+
+
+def test_predict_gives_pose_actions_the_env_accepts(teacher):
+    env = gym.make("Tennis2D-v0", n_joints=5, control="pose")
+    student = CoachGANStudent("MlpPolicy", env, teacher=teacher, seed=0)
+    obs, _ = env.reset(seed=0)
+    action, _ = student.predict(obs, deterministic=True)
+    again, _ = student.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
+    np.testing.assert_array_equal(action, again)
+    stochastic = {tuple(student.predict(obs)[0]) for _ in range(5)}
+    assert len(stochastic) > 1  # sampled noise gives different poses
+    env.step(action)
+
+
+def test_save_load_round_trip_gives_identical_predictions(teacher, tmp_path):
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
+    student.learn(50)
+    student.save(tmp_path / "student.zip")
+    loaded = CoachGANStudent.load(tmp_path / "student.zip")
+    obs = np.stack([student.env.reset()[0] for _ in range(20)])
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], student.predict(obs, deterministic=True)[0]
+    )
+    torch.manual_seed(3)
+    a = student.predict(obs)[0]
+    torch.manual_seed(3)
+    b = loaded.predict(obs)[0]
+    np.testing.assert_array_equal(a, b)
+    # The teacher and ISV map came back too, so learning continues.
+    c = torch.as_tensor(LaunchRanges().sample(np.random.default_rng(0), 8), dtype=torch.float32)
+    assert torch.equal(loaded.teacher.score(c, c[:, :2]), teacher.score(c, c[:, :2]))
+    loaded.set_env(student_env())
+    loaded.learn(10, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 60
+
+
+def test_sb3_callbacks_and_progress_bar(teacher, tmp_path):
+    eval_env = gym.make("Tennis2D-v0", n_joints=5, control="pose")
+    evaluation = EvalCallback(
+        eval_env, eval_freq=40, n_eval_episodes=3, log_path=str(tmp_path), verbose=0
+    )
+    checkpoints = CheckpointCallback(save_freq=50, save_path=str(tmp_path), name_prefix="s")
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
+    student.learn(100, callback=[evaluation, checkpoints], progress_bar=True)
+    assert len(evaluation.evaluations_results) == 2
+    assert np.load(tmp_path / "evaluations.npz")["timesteps"].tolist() == [40, 80]
+    assert sorted(p.name for p in tmp_path.glob("s_*.zip")) == ["s_100_steps.zip", "s_50_steps.zip"]
+
+
+def test_the_three_losses(teacher):
+    c = torch.as_tensor(LaunchRanges().sample(np.random.default_rng(0), 64), dtype=torch.float32)
+    z = torch.randn(64, 16)
+    results = {}
+    for loss in ("normalized", "wgan", "distance"):
+        student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, loss=loss, seed=0)
+        value, score = student.student_loss(c, z)
+        results[loss] = (value.item(), score.mean().item())
+        q = student.pose_to_joint_angles(student.policy.generate(c, z))
+        isv = student.isv_map(c, q)
+    # Same seed, same networks: the same scores, three different losses of them.
+    assert results["normalized"][1] == pytest.approx(results["wgan"][1])
+    assert results["wgan"][0] == pytest.approx(-results["wgan"][1])
+    assert results["normalized"][0] == pytest.approx(((score - 1) ** 2).mean().item(), rel=1e-5)
+    with torch.no_grad():
+        target = teacher.generate(c, z)
+    assert results["distance"][0] == pytest.approx(
+        ((isv - target) ** 2).sum(dim=-1).mean().item(), rel=1e-5
+    )
+
+
+def test_learned_isv_map_is_accepted_and_saved(teacher, tmp_path):
+    fk = LearnedFK(ArmSpec.default(5), hidden=(32,))
+    fk.fit(n_poses=2000, n_steps=200)
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, isv_map=fk, seed=0)
+    student.learn(20)
+    student.save(tmp_path / "s.zip")
+    loaded = CoachGANStudent.load(tmp_path / "s.zip")
+    assert isinstance(loaded.isv_map, LearnedFK)
+    q = torch.zeros(3, 5)
+    assert torch.equal(loaded.isv_map(None, q), fk(None, q))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"loss": "l1"}, ValueError, "loss"),
+        ({"learning_rate": -1.0}, ValueError, "learning_rate"),
+        ({"batch_size": 0}, ValueError, "batch_size"),
+        ({"isv_map": "magic"}, ValueError, "isv_map"),
+        ({"teacher": "not a teacher"}, TypeError, "teacher"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        CoachGANStudent("MlpPolicy", student_env(), **kwargs)
+
+
+def test_velocity_control_env_is_refused():
+    with pytest.raises(ValueError, match="control='pose'"):
+        CoachGANStudent("MlpPolicy", gym.make("Tennis2D-v0", control="velocity"))
+
+
+def test_learning_without_teacher_raises():
+    student = CoachGANStudent("MlpPolicy", student_env())
+    with pytest.raises(ValueError, match="teacher"):
+        student.learn(10)
+
+
+def test_teacher_training_callback_trains_during_ppo():
+    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
+    teacher = ConditionalWGANGP(5, 2, hidden=(32, 32))
+    callback = TeacherTrainingCallback(
+        teacher, train_freq=600, gradient_steps=5, min_rows=3, keep="intercepted"
+    )
+    model = PPO("MlpPolicy", env, n_steps=300, batch_size=100, seed=0)
+    model.learn(1200, callback=callback)
+    assert callback.n_trainings >= 2  # during learning and once more at its end
+    assert len(callback.dataset) == env.dataset().intercepted_only().__len__()
+    assert bool(teacher.fitted) and teacher.history["step"][-1] == 5 * callback.n_trainings
+
+
+def test_held_bat_rebounds_replay_contacts():
+    """A contact made with a held arm replays to the very same rebound."""
+    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
+    tennis = env.unwrapped
+    rng = np.random.default_rng(4)
+    conditions = tennis.launch_ranges.sample(rng, 12)
+    poses, found = find_intercepting_poses(tennis.arm, conditions, rng)
+    for c, q in zip(conditions[found], poses[found], strict=True):
+        action = tennis.arm.normalize(q).astype(np.float32)
+        env.reset(
+            options={
+                "condition": c,
+                "joint_angles": tennis.arm.clip(tennis.arm.denormalize(action)),
+            }
+        )
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+    recorded = env.dataset().intercepted_only()
+    replayed = held_bat_rebounds(recorded)
+    assert len(replayed) == len(recorded) >= 8
+    np.testing.assert_array_equal(replayed.rebound_velocity, recorded.rebound_velocity)
+    np.testing.assert_array_equal(replayed.condition, recorded.condition)
