@@ -31,11 +31,21 @@ def student_poses(
     return q.cpu().numpy().astype(np.float64)
 
 
+def _resets(env: Tennis2DEnv, conditions: np.ndarray, seed: int | None, poses=None):
+    """Reset ``env`` to each condition in turn (and pose, if given); the first reset is seeded,
+    which fixes the rest-pose noise of every episode."""
+    for i, condition in enumerate(conditions):
+        options = {"condition": condition}
+        if poses is not None:
+            options["joint_angles"] = poses[i]
+        yield condition, env.reset(seed=seed if i == 0 else None, options=options)[0]
+
+
 def first_action_poses(
-    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray
+    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray, seed: int | None = 0
 ) -> np.ndarray:
     """The target pose a pose-control policy commands at the start of each launch."""
-    obs = np.stack([env.reset(options={"condition": c})[0] for c in conditions])
+    obs = np.stack([o for _, o in _resets(env, conditions, seed)])
     actions, _ = model.predict(obs, deterministic=True)
     return env.arm.clip(env.arm.denormalize(np.clip(actions, -1.0, 1.0)))
 
@@ -48,7 +58,7 @@ def interception_score(
 
 
 def play_held_poses(
-    env: Tennis2DEnv, poses: np.ndarray, conditions: np.ndarray
+    env: Tennis2DEnv, poses: np.ndarray, conditions: np.ndarray, seed: int | None = 0
 ) -> dict[str, float]:
     """Play each launch out with the arm held in its pose from the start (pose control).
 
@@ -57,29 +67,25 @@ def play_held_poses(
     """
     if env.control != "pose":
         raise ValueError(f"play_held_poses needs a pose-control env, got control={env.control!r}")
-    intercepted, offsets = [], []
-    for pose, condition in zip(poses, conditions, strict=True):
-        action = env.arm.normalize(pose).astype(np.float32)
-        pose = env.arm.clip(env.arm.denormalize(action))  # what the float32 action commands
-        env.reset(options={"condition": condition, "joint_angles": pose})
-        info = _play(env, lambda obs, a=action: a)
-        intercepted.append(info["intercepted"])
-        if info["is_success"]:
-            offsets.append(abs(info["wall_impact_height"] - condition[4]))
-    return _summary(intercepted, offsets)
+    actions = env.arm.normalize(np.asarray(poses)).astype(np.float32)
+    held = env.arm.clip(env.arm.denormalize(actions))  # what the float32 actions command
+    results = [
+        _play(env, lambda obs, a=action: a)
+        for action, _ in zip(actions, _resets(env, conditions, seed, held), strict=True)
+    ]
+    return _summary(results, conditions)
 
 
-def play_policy(model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray) -> dict[str, float]:
+def play_policy(
+    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray, seed: int | None = 0
+) -> dict[str, float]:
     """Play each launch out with a policy acting every step (deterministic), from the rest pose;
     the same summary as :func:`play_held_poses`."""
-    intercepted, offsets = [], []
-    for condition in conditions:
-        obs, _ = env.reset(options={"condition": condition})
-        info = _play(env, lambda o: model.predict(o, deterministic=True)[0], obs)
-        intercepted.append(info["intercepted"])
-        if info["is_success"]:
-            offsets.append(abs(info["wall_impact_height"] - condition[4]))
-    return _summary(intercepted, offsets)
+    results = [
+        _play(env, lambda o: model.predict(o, deterministic=True)[0], obs)
+        for _, obs in _resets(env, conditions, seed)
+    ]
+    return _summary(results, conditions)
 
 
 def _play(env: Tennis2DEnv, act, obs: np.ndarray | None = None) -> dict[str, Any]:
@@ -91,10 +97,15 @@ def _play(env: Tennis2DEnv, act, obs: np.ndarray | None = None) -> dict[str, Any
     return info
 
 
-def _summary(intercepted: list[bool], offsets: list[float]) -> dict[str, float]:
-    n = len(intercepted)
+def _summary(infos: list[dict[str, Any]], conditions: np.ndarray) -> dict[str, float]:
+    n = len(infos)
+    offsets = [
+        abs(info["wall_impact_height"] - c[4])
+        for info, c in zip(infos, conditions, strict=True)
+        if info["is_success"]
+    ]
     return {
-        "interception": float(np.mean(intercepted)) if n else math.nan,
+        "interception": float(np.mean([info["intercepted"] for info in infos])) if n else math.nan,
         "returned": len(offsets) / n if n else math.nan,
         "wall_error": float(np.mean(offsets)) if offsets else math.nan,
     }

@@ -13,7 +13,7 @@ from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_envs.wrappers import ISVRecorder
 from coachgan_sb3.callbacks import TeacherTrainingCallback
 from coachgan_sb3.coachgan import CoachGANStudent
-from coachgan_sb3.evaluation import interception_score, student_poses
+from coachgan_sb3.evaluation import interception_score, play_held_poses, student_poses
 from coachgan_sb3.expert import held_bat_rebounds
 from coachgan_sb3.gan import ConditionalWGANGP
 from coachgan_sb3.isv import LearnedFK
@@ -226,3 +226,19 @@ def test_held_bat_rebounds_replay_contacts():
     assert len(replayed) == len(recorded) >= 8
     np.testing.assert_array_equal(replayed.rebound_velocity, recorded.rebound_velocity)
     np.testing.assert_array_equal(replayed.condition, recorded.condition)
+
+
+def test_playing_held_poses_agrees_with_the_interception_score():
+    env = gym.make("Tennis2D-v0", control="pose").unwrapped
+    rng = np.random.default_rng(8)
+    conditions = env.launch_ranges.sample(rng, 40)
+    poses, found = find_intercepting_poses(env.arm, conditions, rng)
+    poses = np.where(found[:, None], poses, env.arm.sample_poses(rng, 40))
+    played = play_held_poses(env, poses, conditions)
+    again = play_held_poses(env, poses, conditions)
+    assert played == again  # seeded: the same episodes
+    action = env.arm.normalize(poses).astype(np.float32)
+    held = env.arm.clip(env.arm.denormalize(action))
+    assert played["interception"] == interception_score(env.arm, held, conditions)
+    assert 0 < played["returned"] <= played["interception"]
+    assert played["wall_error"] >= 0
