@@ -284,7 +284,13 @@ class Tennis2DEnv(gym.Env):
         space.on_collision(_BALL, None, begin=self._on_contact)
         space.add(*(obj for body, shapes in links for obj in (body, *shapes)))
         self._links = [body for body, _ in links]
-        self._add_ball()
+
+        r, mass = court.ball_radius, 0.057  # kg: a tennis ball (the kinematic arm ignores it)
+        self._ball = pymunk.Body(mass, pymunk.moment_for_circle(mass, 0.0, r))
+        ball_shape = pymunk.Circle(self._ball, r)
+        ball_shape.elasticity, ball_shape.friction = court.ball_elasticity, 0.0
+        ball_shape.collision_type = _BALL
+        space.add(self._ball, ball_shape)
 
     def _reset_world(self) -> None:
         """Bring the pymunk world back to the state of a new one, without rebuilding it.
@@ -297,24 +303,13 @@ class Tennis2DEnv(gym.Env):
         """
         if self._space is None:
             self._build_space()
-            self._place_arm()
-            return
+        else:
+            ball = self._ball
+            ball.position, ball.velocity = (-1e3, -1e3), (0.0, 0.0)
+            ball.angle, ball.angular_velocity = 0.0, 0.0  # contacts leave ulp-sized spins
+            for _ in range(self._space.collision_persistence + 1):
+                self._space.step(self.court.substep_dt)
         self._place_arm()
-        ball = self._ball
-        ball.position, ball.velocity = (-1e3, -1e3), (0.0, 0.0)
-        ball.angle, ball.angular_velocity = 0.0, 0.0  # contacts leave ulp-sized spins
-        for _ in range(self._space.collision_persistence + 1):
-            self._space.step(self.court.substep_dt)
-
-    def _add_ball(self) -> None:
-        r, mass = self.court.ball_radius, 0.057
-        ball = pymunk.Body(mass, pymunk.moment_for_circle(mass, 0.0, r))
-        shape = pymunk.Circle(ball, r)
-        shape.elasticity = self.court.ball_elasticity
-        shape.friction = 0.0
-        shape.collision_type = _BALL
-        self._space.add(ball, shape)
-        self._ball, self._ball_shape = ball, shape
 
     def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         ball, other = arbiter.shapes
