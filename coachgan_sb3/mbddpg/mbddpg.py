@@ -1,0 +1,618 @@
+import io
+import pathlib
+from collections import defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.type_aliases import (
+    GymEnv,
+    MaybeCallback,
+    ReplayBufferSamples,
+    Schedule,
+)
+from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.td3.policies import Actor
+from torch import nn
+from torch.nn import functional as F
+
+from coachgan_sb3.mbddpg.callbacks import DemoDiscriminatorCallback
+from coachgan_sb3.mbddpg.policies import (
+    EnvironmentModel,
+    MlpPolicy,
+    ModelBasedDDPGPolicy,
+    ScoreNetwork,
+    ValueCritic,
+)
+
+SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
+
+DEMO_REWARD_MODES = ("replace", "add")
+
+
+def gradient_penalty(critic: nn.Module, real: th.Tensor, fake: th.Tensor) -> th.Tensor:
+    """WGAN-GP penalty: (||grad critic(x)|| - 1)^2 at random points between real and fake."""
+    alpha = th.rand(real.shape[0], 1, device=real.device)
+    mixed = (alpha * real + (1 - alpha) * fake).requires_grad_(True)
+    (grads,) = th.autograd.grad(critic(mixed).sum(), mixed, create_graph=True)
+    return ((grads.norm(2, dim=1) - 1) ** 2).mean()
+
+
+@contextmanager
+def frozen(*modules: nn.Module | None) -> Iterator[None]:
+    """Let gradients flow through ``modules`` without computing (or storing) their own."""
+    params = [p for m in modules if m is not None for p in m.parameters() if p.requires_grad]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in params:
+            p.requires_grad_(True)
+
+
+def load_demonstrations(
+    demonstrations: np.ndarray | str | pathlib.Path, obs_dim: int
+) -> np.ndarray:
+    """Expert observations as a float32 ``(n, obs_dim)`` array, from an array or a .npz file."""
+    if isinstance(demonstrations, str | pathlib.Path):
+        with np.load(demonstrations) as data:
+            if "observations" not in data:
+                raise ValueError(
+                    f"demonstrations file {demonstrations} has no 'observations' array "
+                    f"(it holds {sorted(data.files)})"
+                )
+            arrays = [data["observations"]]
+            # Transitions: their next observations are expert states too
+            if "next_observations" in data:
+                arrays.append(data["next_observations"])
+        shapes = [a.shape for a in arrays]
+        if len({s[1:] for s in shapes}) > 1:
+            raise ValueError(f"demonstrations arrays have mismatched shapes {shapes}")
+        demonstrations = np.concatenate(arrays)
+    demos = np.asarray(demonstrations, dtype=np.float32)
+    if demos.ndim != 2 or demos.shape[1] != obs_dim or demos.shape[0] == 0:
+        raise ValueError(
+            f"demonstrations must be expert observations of shape (n, {obs_dim}) with n >= 1, "
+            f"got shape {demos.shape}"
+        )
+    if not np.isfinite(demos).all():
+        raise ValueError("demonstrations contain NaN or infinite values")
+    return demos
+
+
+def _contains(callback: MaybeCallback, cls: type[BaseCallback]) -> bool:
+    """Whether ``callback`` is, or holds (in a list, a ``CallbackList`` or as an
+    ``EventCallback``'s child, e.g. in ``EveryNTimesteps``), a ``cls``."""
+    if isinstance(callback, cls):
+        return True
+    if isinstance(callback, list):
+        children = callback
+    else:
+        children = [*getattr(callback, "callbacks", []), getattr(callback, "callback", None)]
+    return any(_contains(child, cls) for child in children if child is not None)
+
+
+class ModelBasedDDPG(OffPolicyAlgorithm):
+    """
+    Model-based DDPG: an actor-critic whose actor learns through a learned, differentiable
+    environment model (Dargazany, "Model-based actor-critic: GAN (model generator) + DRL
+    (actor-critic)", following Huang et al. 2019, "Learning to Paint with Model-based Deep
+    Reinforcement Learning", https://arxiv.org/abs/1903.04411).
+
+    Networks: an actor pi(s); a state-value critic V(s) with a target copy; an environment
+    generator G(s, a) predicting the change of state in units normalised from the replay buffer's
+    statistics; a reward model r(s, a); a WGAN-GP transition critic D_m(s, a, s') (the adversarial
+    model stream); and, with demonstrations, an expert-state critic L(s). One gradient step:
+
+    - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
+      generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
+      r: MSE on the environment's rewards. (Every ``model_train_freq`` gradient steps.)
+    - Critic: V(s) regressed on r + gamma * (1 - done) * V_target(s') on real transitions (so it
+      values states under the replayed behaviour; the actor improves on it one model step
+      ahead). ``done`` excludes time-limit truncations, as in SB3
+      (``handle_timeout_termination=True`` in the replay buffer, the default; pass
+      ``replay_buffer_kwargs`` to change it).
+    - Actor: maximises r(s, pi(s)) + gamma * V(G(s, pi(s))), the gradient passing through G and r
+      (whose parameters are frozen for this step), then V_target is polyak-updated.
+
+    Terminal states: the model does not predict termination, so the actor's objective assumes the
+    episode goes on after the predicted state. That is exact for tasks that only end by a time
+    limit (Pendulum, Reacher) and biased only near true terminal states otherwise; the critic
+    itself still learns from real (masked) terminal transitions.
+
+    Reward from demonstrations: with ``demonstrations``, a WGAN-GP critic L(s) learns to score
+    expert states above the agent's (a Lipschitz critic keeps the reward on the scale of a state
+    change), and the reward becomes L(s') - L(s), in place of the environment's
+    (``demo_reward="replace"``) or added to it (``"add"``); the actor then uses L(G(s, a)) - L(s).
+    L is trained by :class:`DemoDiscriminatorCallback`; ``learn`` adds one with default settings
+    when it is not given one.
+
+    :param policy: The policy model to use (only ``"MlpPolicy"``: observations must be a flat Box)
+    :param env: The environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: learning rate for the actor's and critic's adam optimizers,
+        it can be a function of the current progress remaining (from 1 to 0)
+    :param buffer_size: size of the replay buffer
+    :param learning_starts: how many steps of the model to collect transitions for before
+        learning starts
+    :param batch_size: Minibatch size for each gradient update (of every network)
+    :param tau: the soft update coefficient ("Polyak update", between 0 and 1) of V_target
+    :param gamma: the discount factor
+    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of
+        frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``)
+        Set to ``-1`` means to do as many gradient steps as steps done in the environment
+        during the rollout.
+    :param action_noise: the action noise type (None by default), this can help
+        for hard exploration problem. Cf common.noise for the different action noise type.
+    :param replay_buffer_class: Replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``.
+        (n-step buffers do not fit: G and r model one-step transitions.)
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation,
+        e.g. ``{"handle_timeout_termination": False}`` to treat truncations as terminations.
+    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
+        at a cost of more complexity.
+        See https://github.com/DLR-RM/stable-baselines3/issues/37#issuecomment-637501195
+    :param model_learning_rate: learning rate (constant) of G, r, D_m and L
+    :param model_train_freq: Update G, r and D_m every ``model_train_freq`` gradient steps
+    :param model_warmup_steps: Number of model (G, r, D_m) updates made, on the transitions
+        collected during ``learning_starts``, before the first critic and actor update, so that
+        the actor does not start by following the gradient of an untrained model
+    :param adversarial_weight: Weight of the WGAN generator loss in G's loss; ``0`` turns the
+        adversarial stream off (no D_m is built or trained)
+    :param transition_critic_steps: D_m updates per model update (WGAN-GP's several critic steps)
+    :param gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L
+    :param demonstrations: Expert observations for the learned reward: an array of shape
+        ``(n, obs_dim)``, or a path to a ``.npz`` file with an ``observations`` array (and
+        optionally ``next_observations``, also used as expert states). ``None``: env reward only
+    :param demo_reward: How the demonstration reward L(s') - L(s) is used: ``"replace"`` the
+        environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``)
+    :param stats_window_size: Window size for the rollout logging, specifying the number of
+        episodes to average the reported success rate, mean episode length, and mean reward over
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+        (see :class:`~coachgan_sb3.mbddpg.policies.ModelBasedDDPGPolicy`: ``net_arch``,
+        ``model_net_arch``, ``activation_fn``, ...)
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or
+        wrappers used), 2 for debug messages
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+        Setting it to auto, the code will be run on the GPU if possible.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MlpPolicy}
+    policy: ModelBasedDDPGPolicy
+    actor: Actor
+    critic: ValueCritic
+    critic_target: ValueCritic
+    dynamics: EnvironmentModel
+    reward_model: ScoreNetwork
+    transition_critic: ScoreNetwork | None
+    demo_discriminator: ScoreNetwork | None
+
+    def __init__(
+        self,
+        policy: str | type[ModelBasedDDPGPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        buffer_size: int = 1_000_000,  # 1e6
+        learning_starts: int = 100,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        model_learning_rate: float = 1e-3,
+        model_train_freq: int = 1,
+        model_warmup_steps: int = 200,
+        adversarial_weight: float = 0.1,
+        transition_critic_steps: int = 2,
+        gradient_penalty_weight: float = 10.0,
+        demonstrations: np.ndarray | str | pathlib.Path | None = None,
+        demo_reward: str = "replace",
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        # Check what can be checked before an environment is made
+        if not callable(learning_rate) and not learning_rate > 0:
+            raise ValueError(f"learning_rate must be > 0 (or a schedule), got {learning_rate}")
+        for name, value in (
+            ("model_learning_rate", model_learning_rate),
+            ("buffer_size", buffer_size),
+            ("batch_size", batch_size),
+            ("model_train_freq", model_train_freq),
+            ("transition_critic_steps", transition_critic_steps),
+        ):
+            if not value > 0:
+                raise ValueError(f"{name} must be > 0, got {value}")
+        for name, value in (
+            ("learning_starts", learning_starts),
+            ("model_warmup_steps", model_warmup_steps),
+            ("adversarial_weight", adversarial_weight),
+            ("gradient_penalty_weight", gradient_penalty_weight),
+        ):
+            if not value >= 0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if not 0 < tau <= 1:
+            raise ValueError(f"tau must be in (0, 1], got {tau}")
+        if not 0 <= gamma <= 1:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if demo_reward not in DEMO_REWARD_MODES:
+            raise ValueError(f"demo_reward must be one of {DEMO_REWARD_MODES}, got {demo_reward!r}")
+
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            # Checked below, to raise a ValueError rather than SB3's AssertionError
+            supported_action_spaces=None,
+            support_multi_env=True,
+        )
+        # Without env (``load``), the spaces come from the saved, already checked, model
+        if self.env is not None:
+            if not isinstance(self.action_space, spaces.Box):
+                raise ValueError(
+                    f"ModelBasedDDPG needs a continuous (Box) action space, got {self.action_space}"
+                )
+            if not (
+                isinstance(self.observation_space, spaces.Box)
+                and len(self.observation_space.shape) == 1
+            ):
+                raise ValueError(
+                    "ModelBasedDDPG needs a flat (1-D Box) observation space, "
+                    f"got {self.observation_space}"
+                )
+
+        self.model_learning_rate = model_learning_rate
+        self.model_train_freq = model_train_freq
+        self.model_warmup_steps = model_warmup_steps
+        self.adversarial_weight = adversarial_weight
+        self.transition_critic_steps = transition_critic_steps
+        self.gradient_penalty_weight = gradient_penalty_weight
+        self.demo_reward = demo_reward
+        self.demonstrations = (
+            None
+            if demonstrations is None
+            else load_demonstrations(demonstrations, self.observation_space.shape[0])
+        )
+        # A copy: SB3 keeps the caller's dict, which may be reused for another algorithm
+        self.policy_kwargs = dict(
+            self.policy_kwargs,
+            model_learning_rate=model_learning_rate,
+            use_transition_critic=adversarial_weight > 0,
+            use_demo_discriminator=self.demonstrations is not None,
+        )
+        self._n_model_updates = 0
+        # Running statistics of the observations and state changes stored in the replay buffer
+        self._obs_rms: RunningMeanStd | None = None
+        self._delta_rms: RunningMeanStd | None = None
+
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self._create_aliases()
+        if self._obs_rms is None:
+            self._obs_rms = RunningMeanStd(shape=self.observation_space.shape)
+            self._delta_rms = RunningMeanStd(shape=self.observation_space.shape)
+
+    def _create_aliases(self) -> None:
+        self.actor = self.policy.actor
+        self.critic = self.policy.critic
+        self.critic_target = self.policy.critic_target
+        self.dynamics = self.policy.dynamics
+        self.reward_model = self.policy.reward_model
+        self.transition_critic = self.policy.transition_critic
+        self.demo_discriminator = self.policy.demo_discriminator
+
+    @property
+    def _uses_reward_model(self) -> bool:
+        return self.demo_discriminator is None or self.demo_reward == "add"
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        # Switch to train mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(True)
+        # Update learning rate according to lr schedule
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        self._sync_normalization()
+
+        losses: dict[str, list[float]] = defaultdict(list)
+        while self._n_model_updates < self.model_warmup_steps:
+            self._train_model(self._sample(batch_size), losses)
+
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            replay_data = self._sample(batch_size)
+            if self._n_updates % self.model_train_freq == 0:
+                self._train_model(replay_data, losses)
+
+            with th.no_grad():
+                rewards = self.training_rewards(
+                    replay_data.observations, replay_data.next_observations, replay_data.rewards
+                )
+                next_values = self.critic_target(replay_data.next_observations)
+                target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
+            critic_loss = F.mse_loss(self.critic(replay_data.observations), target_values)
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+
+            # The actor's gradient flows through V, G and r (and L) without changing them
+            with frozen(self.critic, self.dynamics, self.reward_model, self.demo_discriminator):
+                actions = self.actor(replay_data.observations)
+                actor_loss = -self.model_return(replay_data.observations, actions).mean()
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+                self.actor.optimizer.step()
+
+            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+            losses["critic_loss"].append(critic_loss.item())
+            losses["actor_loss"].append(actor_loss.item())
+            losses["reward"].append(rewards.mean().item())
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/n_model_updates", self._n_model_updates, exclude="tensorboard")
+        for key, values in losses.items():
+            self.logger.record(f"train/{key}", np.mean(values))
+
+    def _train_model(
+        self, replay_data: ReplayBufferSamples, losses: dict[str, list[float]]
+    ) -> None:
+        """One update of r, D_m (``transition_critic_steps`` of them) and G on ``replay_data``."""
+        self._n_model_updates += 1
+        obs, actions = replay_data.observations, replay_data.actions
+        inputs = th.cat([self.dynamics.normalize_obs(obs), actions], dim=1)
+        target = self.dynamics.normalize_delta(replay_data.next_observations - obs)
+
+        if self._uses_reward_model:
+            reward_loss = F.mse_loss(self.reward_model(inputs), replay_data.rewards)
+            self.reward_model.optimizer.zero_grad()
+            reward_loss.backward()
+            self.reward_model.optimizer.step()
+            losses["reward_model_loss"].append(reward_loss.item())
+
+        critic = self.transition_critic
+        if critic is not None:
+            with th.no_grad():
+                fake = th.cat([inputs, self.dynamics(obs, actions)], dim=1)
+            real = th.cat([inputs, target], dim=1)
+            for _ in range(self.transition_critic_steps):
+                wasserstein = critic(real).mean() - critic(fake).mean()
+                penalty = gradient_penalty(critic, real, fake)
+                critic_loss = -wasserstein + self.gradient_penalty_weight * penalty
+                critic.optimizer.zero_grad()
+                critic_loss.backward()
+                critic.optimizer.step()
+            losses["transition_critic_loss"].append(critic_loss.item())
+            losses["transition_wasserstein"].append(wasserstein.item())
+
+        predicted = self.dynamics(obs, actions)
+        dynamics_loss = F.mse_loss(predicted, target)
+        with frozen(critic):
+            loss = dynamics_loss
+            if critic is not None:
+                adversarial_loss = -critic(th.cat([inputs, predicted], dim=1)).mean()
+                loss = loss + self.adversarial_weight * adversarial_loss
+                losses["dynamics_adversarial_loss"].append(adversarial_loss.item())
+            self.dynamics.optimizer.zero_grad()
+            loss.backward()
+            self.dynamics.optimizer.step()
+        losses["dynamics_loss"].append(dynamics_loss.item())
+
+    def model_return(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``."""
+        next_obs = self.dynamics.predict_next_obs(obs, actions)
+        rewards = self._demo_rewards(obs, next_obs) if self.demo_discriminator is not None else 0
+        if self._uses_reward_model:
+            inputs = th.cat([self.dynamics.normalize_obs(obs), actions], dim=1)
+            rewards = rewards + self.reward_model(inputs)
+        return rewards + self.gamma * self.critic(next_obs)
+
+    def training_rewards(
+        self, obs: th.Tensor, next_obs: th.Tensor, env_rewards: th.Tensor
+    ) -> th.Tensor:
+        """The rewards of real transitions the critic learns from: the env's, or with
+        demonstrations L(s') - L(s) in place of them or added to them (``demo_reward``)."""
+        if self.demo_discriminator is None:
+            return env_rewards
+        demo_rewards = self._demo_rewards(obs, next_obs)
+        return demo_rewards if self.demo_reward == "replace" else env_rewards + demo_rewards
+
+    def _demo_rewards(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        assert self.demo_discriminator is not None
+        normalize = self.dynamics.normalize_obs
+        return self.demo_discriminator(normalize(next_obs)) - self.demo_discriminator(
+            normalize(obs)
+        )
+
+    def train_demo_discriminator(self, gradient_steps: int, batch_size: int | None = None) -> None:
+        """WGAN-GP updates of L(s): expert states (real) against replay-buffer states (fake).
+
+        Called by :class:`DemoDiscriminatorCallback`.
+        """
+        if self.demo_discriminator is None:
+            raise ValueError("train_demo_discriminator needs a model built with demonstrations=")
+        assert self.demonstrations is not None and self.replay_buffer is not None
+        batch_size = self.batch_size if batch_size is None else batch_size
+        self._sync_normalization()
+        disc = self.demo_discriminator
+        losses, distances = [], []
+        for _ in range(gradient_steps):
+            idx = th.randint(len(self.demonstrations), (batch_size,)).numpy()
+            expert_obs = th.as_tensor(self.demonstrations[idx], device=self.device)
+            expert = self.dynamics.normalize_obs(expert_obs)
+            agent = self.dynamics.normalize_obs(self._sample(batch_size).next_observations)
+            wasserstein = disc(expert).mean() - disc(agent).mean()
+            loss = -wasserstein + self.gradient_penalty_weight * gradient_penalty(
+                disc, expert, agent
+            )
+            disc.optimizer.zero_grad()
+            loss.backward()
+            disc.optimizer.step()
+            losses.append(loss.item())
+            distances.append(wasserstein.item())
+        self.logger.record("train/demo_discriminator_loss", np.mean(losses))
+        self.logger.record("train/demo_wasserstein", np.mean(distances))
+
+    def _sample(self, batch_size: int) -> ReplayBufferSamples:
+        data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+        # The buffer keeps the space's dtype (float64 for MuJoCo envs); the models are float32
+        return data._replace(
+            observations=data.observations.float(), next_observations=data.next_observations.float()
+        )
+
+    def _sync_normalization(self) -> None:
+        """Copy the replay buffer's running statistics into G's normalisation buffers."""
+        assert self._obs_rms is not None and self._delta_rms is not None
+
+        def tensor(x: np.ndarray) -> th.Tensor:
+            return th.as_tensor(x, dtype=th.float32, device=self.device)
+
+        self.dynamics.set_normalization(
+            tensor(self._obs_rms.mean),
+            tensor(np.sqrt(self._obs_rms.var + 1e-8)),
+            tensor(self._delta_rms.mean),
+            tensor(np.sqrt(self._delta_rms.var + 1e-8)),
+        )
+
+    def _update_normalization(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
+        assert self._obs_rms is not None and self._delta_rms is not None
+        # G sees what ``replay_buffer.sample`` returns: normalised by VecNormalize if there is one
+        if self._vec_normalize_env is not None:
+            obs = self._vec_normalize_env.normalize_obs(obs)
+            next_obs = self._vec_normalize_env.normalize_obs(next_obs)
+        self._obs_rms.update(obs)
+        self._delta_rms.update(next_obs - obs)
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        # Read the transition back from the buffer: it holds the true terminal observations
+        pos = (replay_buffer.pos - 1) % replay_buffer.buffer_size
+        obs = replay_buffer.observations[pos]
+        if replay_buffer.optimize_memory_usage:
+            next_obs = replay_buffer.observations[(pos + 1) % replay_buffer.buffer_size]
+        else:
+            next_obs = replay_buffer.next_observations[pos]
+        self._update_normalization(obs, next_obs)
+
+    def load_replay_buffer(
+        self,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        truncate_last_traj: bool = True,
+    ) -> None:
+        """Load a replay buffer from a pickle file, and G's normalisation statistics from it.
+
+        :param path: Path to the pickled replay buffer.
+        :param truncate_last_traj: Only used with ``HerReplayBuffer`` (see SB3's
+            ``OffPolicyAlgorithm.load_replay_buffer``).
+        """
+        super().load_replay_buffer(path, truncate_last_traj)
+        buffer = self.replay_buffer
+        assert buffer is not None
+        size = buffer.size()
+        obs = buffer.observations[:size]
+        if buffer.optimize_memory_usage:
+            next_obs = buffer.observations[(np.arange(size) + 1) % buffer.buffer_size]
+        else:
+            next_obs = buffer.next_observations[:size]
+        shape = self.observation_space.shape
+        self._obs_rms = RunningMeanStd(shape=shape)
+        self._delta_rms = RunningMeanStd(shape=shape)
+        self._update_normalization(obs.reshape(-1, *shape), next_obs.reshape(-1, *shape))
+
+    def learn(
+        self: SelfModelBasedDDPG,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "ModelBasedDDPG",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfModelBasedDDPG:
+        # Never leave L untrained when its scores are the reward
+        if self.demo_discriminator is not None and not _contains(
+            callback, DemoDiscriminatorCallback
+        ):
+            demo_callback = DemoDiscriminatorCallback()
+            if callback is None:
+                callback = demo_callback
+            else:
+                callback = (
+                    [*callback, demo_callback]
+                    if isinstance(callback, list)
+                    else [callback, demo_callback]
+                )
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),
+            "actor",
+            "critic",
+            "critic_target",
+            "dynamics",
+            "reward_model",
+            "transition_critic",
+            "demo_discriminator",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        trained = ["actor", "critic", "dynamics", "reward_model"]
+        trained += [
+            name
+            for name in ("transition_critic", "demo_discriminator")
+            if getattr(self, name) is not None
+        ]
+        return ["policy", *(f"{name}.optimizer" for name in trained)], []

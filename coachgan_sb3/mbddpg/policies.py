@@ -1,0 +1,316 @@
+"""Policy and model networks of ModelBasedDDPG.
+
+The policy owns every network the algorithm trains, so that ``policy.state_dict()`` (and therefore
+``save``/``load``) covers all of them:
+
+- ``actor`` pi(s), a deterministic tanh policy (SB3's TD3 actor);
+- ``critic`` V(s), a state-value network, and its polyak-averaged copy ``critic_target``;
+- ``dynamics`` G(s, a), the environment model predicting the normalised change of state;
+- ``reward_model`` r(s, a), fitted to the environment's rewards;
+- ``transition_critic`` D_m(s, a, s'), the WGAN-GP critic of the adversarial model stream
+  (``None`` when that stream is off);
+- ``demo_discriminator`` L(s), the expert-vs-agent state critic of the demonstration reward
+  (``None`` without demonstrations).
+"""
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BaseModel, BasePolicy
+from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
+from stable_baselines3.common.torch_layers import (
+    BaseFeaturesExtractor,
+    FlattenExtractor,
+    create_mlp,
+)
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.td3.policies import Actor
+from torch import nn
+
+# WGAN-GP critics are usually trained with a low first-moment decay (Gulrajani et al. 2017).
+CRITIC_ADAM_BETAS = (0.5, 0.9)
+
+
+class ValueCritic(BaseModel):
+    """
+    State-value network V(s).
+
+    :param observation_space: Observation space
+    :param action_space: Action space (unused by the network, kept for SB3's ``BaseModel``)
+    :param net_arch: Hidden layer sizes
+    :param features_extractor: Network to extract features (a ``nn.Flatten()`` for vectors)
+    :param features_dim: Number of features
+    :param activation_fn: Activation function
+    :param normalize_images: Whether to divide image observations by 255
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+    ):
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor=features_extractor,
+            normalize_images=normalize_images,
+        )
+        self.v_net = nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        return self.v_net(self.extract_features(obs, self.features_extractor))
+
+
+class EnvironmentModel(nn.Module):
+    """
+    Environment generator G(s, a): predicts the next observation as ``s + delta``.
+
+    The network sees the normalised observation and the (already [-1, 1]) action and outputs the
+    normalised change of state; the normalisation statistics are buffers, set by the algorithm
+    from the replay buffer's data, so they are saved with the weights.
+
+    :param obs_dim: Size of the (flat) observation
+    :param action_dim: Size of the action
+    :param net_arch: Hidden layer sizes
+    :param activation_fn: Activation function
+    """
+
+    obs_mean: th.Tensor
+    obs_std: th.Tensor
+    delta_mean: th.Tensor
+    delta_std: th.Tensor
+
+    def __init__(
+        self,
+        obs_dim: int,
+        action_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+    ):
+        super().__init__()
+        self.net = nn.Sequential(
+            *create_mlp(obs_dim + action_dim, obs_dim, net_arch, activation_fn)
+        )
+        self.register_buffer("obs_mean", th.zeros(obs_dim))
+        self.register_buffer("obs_std", th.ones(obs_dim))
+        self.register_buffer("delta_mean", th.zeros(obs_dim))
+        self.register_buffer("delta_std", th.ones(obs_dim))
+
+    def set_normalization(
+        self, obs_mean: th.Tensor, obs_std: th.Tensor, delta_mean: th.Tensor, delta_std: th.Tensor
+    ) -> None:
+        self.obs_mean.copy_(obs_mean)
+        self.obs_std.copy_(obs_std)
+        self.delta_mean.copy_(delta_mean)
+        self.delta_std.copy_(delta_std)
+
+    def normalize_obs(self, obs: th.Tensor) -> th.Tensor:
+        return (obs - self.obs_mean) / self.obs_std
+
+    def normalize_delta(self, delta: th.Tensor) -> th.Tensor:
+        return (delta - self.delta_mean) / self.delta_std
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The normalised predicted change of state."""
+        return self.net(th.cat([self.normalize_obs(obs), actions], dim=1))
+
+    def predict_next_obs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The predicted next observation, differentiable in ``obs`` and ``actions``."""
+        return obs + self.delta_mean + self.delta_std * self(obs, actions)
+
+
+class ScoreNetwork(nn.Module):
+    """
+    An MLP from a flat input to one score: the reward model r(s, a), the transition critic
+    D_m(s, a, s') and the demonstration discriminator L(s) are all of this shape.
+
+    :param input_dim: Size of the input vector
+    :param net_arch: Hidden layer sizes
+    :param activation_fn: Activation function
+    """
+
+    def __init__(
+        self, input_dim: int, net_arch: list[int], activation_fn: type[nn.Module] = nn.ReLU
+    ):
+        super().__init__()
+        self.net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return self.net(x)
+
+
+class ModelBasedDDPGPolicy(BasePolicy):
+    """
+    Policy class (actor, value critic and model networks) for ModelBasedDDPG.
+
+    :param observation_space: Observation space (a flat ``Box``)
+    :param action_space: Action space (a ``Box``)
+    :param lr_schedule: Learning rate schedule of the actor and the critic
+    :param net_arch: Hidden layers of the actor and the critic: a list shared by both, or a dict
+        ``{"pi": [...], "vf": [...]}``. Default ``[400, 300]`` (DDPG's)
+    :param model_net_arch: Hidden layers of G, r, D_m and L. Default ``[256, 256]``
+    :param activation_fn: Activation function of every network
+    :param model_learning_rate: Learning rate of G, r, D_m and L (constant)
+    :param use_transition_critic: Whether to build D_m (the adversarial model stream)
+    :param use_demo_discriminator: Whether to build L (the demonstration reward)
+    :param features_extractor_class: Features extractor of the actor and the critic
+    :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
+    :param normalize_images: Whether to normalize images or not, dividing by 255.0
+    :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
+    :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to
+        the actor, critic, G and r optimizers (D_m and L use Adam with betas (0.5, 0.9))
+    """
+
+    actor: Actor
+    critic: ValueCritic
+    critic_target: ValueCritic
+    dynamics: EnvironmentModel
+    reward_model: ScoreNetwork
+    transition_critic: ScoreNetwork | None
+    demo_discriminator: ScoreNetwork | None
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        model_net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        model_learning_rate: float = 1e-3,
+        use_transition_critic: bool = True,
+        use_demo_discriminator: bool = False,
+        features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+    ):
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+            normalize_images=normalize_images,
+        )
+        if net_arch is None:
+            net_arch = [400, 300]
+        if isinstance(net_arch, dict):
+            actor_arch, critic_arch = net_arch["pi"], net_arch["vf"]
+        else:
+            actor_arch = critic_arch = net_arch
+        self.net_arch = net_arch
+        self.actor_arch = actor_arch
+        self.critic_arch = critic_arch
+        self.model_net_arch = [256, 256] if model_net_arch is None else model_net_arch
+        self.activation_fn = activation_fn
+        self.model_learning_rate = model_learning_rate
+        self.use_transition_critic = use_transition_critic
+        self.use_demo_discriminator = use_demo_discriminator
+        self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        obs_dim = get_flattened_obs_dim(self.observation_space)
+        action_dim = get_action_dim(self.action_space)
+        common = dict(
+            observation_space=self.observation_space,
+            action_space=self.action_space,
+            activation_fn=self.activation_fn,
+            normalize_images=self.normalize_images,
+        )
+
+        def make(cls: type[BaseModel], arch: list[int]) -> Any:
+            extractor = self.make_features_extractor()
+            return cls(
+                net_arch=arch,
+                features_extractor=extractor,
+                features_dim=extractor.features_dim,
+                **common,
+            ).to(self.device)
+
+        self.actor = make(Actor, self.actor_arch)
+        self.critic = make(ValueCritic, self.critic_arch)
+        self.critic_target = make(ValueCritic, self.critic_arch)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        # The target is only ever polyak-updated, never in train mode
+        self.critic_target.set_training_mode(False)
+
+        model_arch, act = self.model_net_arch, self.activation_fn
+        self.dynamics = EnvironmentModel(obs_dim, action_dim, model_arch, act)
+        self.reward_model = ScoreNetwork(obs_dim + action_dim, model_arch, act)
+        self.transition_critic = (
+            ScoreNetwork(2 * obs_dim + action_dim, model_arch, act)
+            if self.use_transition_critic
+            else None
+        )
+        self.demo_discriminator = (
+            ScoreNetwork(obs_dim, model_arch, act) if self.use_demo_discriminator else None
+        )
+
+        lr = lr_schedule(1)  # type: ignore[call-arg]
+        self.actor.optimizer = self.optimizer_class(
+            self.actor.parameters(), lr=lr, **self.optimizer_kwargs
+        )
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr, **self.optimizer_kwargs
+        )
+        for net in (self.dynamics, self.reward_model):
+            net.optimizer = self.optimizer_class(  # type: ignore[assignment]
+                net.parameters(), lr=self.model_learning_rate, **self.optimizer_kwargs
+            )
+        for net in (self.transition_critic, self.demo_discriminator):
+            if net is not None:
+                net.optimizer = th.optim.Adam(  # type: ignore[assignment]
+                    net.parameters(), lr=self.model_learning_rate, betas=CRITIC_ADAM_BETAS
+                )
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            dict(
+                net_arch=self.net_arch,
+                model_net_arch=self.model_net_arch,
+                activation_fn=self.activation_fn,
+                model_learning_rate=self.model_learning_rate,
+                use_transition_critic=self.use_transition_critic,
+                use_demo_discriminator=self.use_demo_discriminator,
+                lr_schedule=self._dummy_schedule,
+                optimizer_class=self.optimizer_class,
+                optimizer_kwargs=self.optimizer_kwargs,
+                features_extractor_class=self.features_extractor_class,
+                features_extractor_kwargs=self.features_extractor_kwargs,
+            )
+        )
+        return data
+
+    def forward(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self._predict(observation, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        # The actor is deterministic: ``deterministic`` is ignored, as in SB3's TD3
+        return self.actor(observation)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.set_training_mode(mode)
+        self.critic.set_training_mode(mode)
+        for net in (
+            self.dynamics,
+            self.reward_model,
+            self.transition_critic,
+            self.demo_discriminator,
+        ):
+            if net is not None:
+                net.train(mode)
+        self.training = mode
+
+
+MlpPolicy = ModelBasedDDPGPolicy

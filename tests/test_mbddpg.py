@@ -1,0 +1,284 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.callbacks import EveryNTimesteps
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise
+
+import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from coachgan_sb3.mbddpg import DemoDiscriminatorCallback, ModelBasedDDPG
+
+TINY = dict(net_arch=[32, 32], model_net_arch=[32, 32])
+FAST = dict(learning_starts=100, batch_size=32, model_warmup_steps=20, policy_kwargs=TINY)
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    # Tiny networks: extra threads only add overhead on a shared machine
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    yield
+    th.set_num_threads(threads)
+
+
+def make_model(env="Pendulum-v1", **kwargs) -> ModelBasedDDPG:
+    return ModelBasedDDPG("MlpPolicy", env, **{**FAST, "seed": 0, **kwargs})
+
+
+def params(module: th.nn.Module) -> dict[str, th.Tensor]:
+    """A copy of the trainable parameters (not the buffers, e.g. G's normalisation)."""
+    return {k: v.detach().clone() for k, v in module.named_parameters()}
+
+
+def same(a: dict[str, th.Tensor], b: dict[str, th.Tensor]) -> bool:
+    return a.keys() == b.keys() and all(th.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("adversarial_weight", [0.0, 0.1])
+def test_pendulum_run_trains_every_network(adversarial_weight):
+    model = make_model(adversarial_weight=adversarial_weight)
+    before = {name: params(getattr(model, name)) for name in ("actor", "critic", "dynamics")}
+    model.learn(150)
+    assert model.num_timesteps == 150
+    for name, weights in before.items():
+        assert not same(weights, params(getattr(model, name))), f"{name} was not trained"
+    logged = model.logger.name_to_value
+    for key in ("critic_loss", "actor_loss", "dynamics_loss", "reward_model_loss"):
+        assert np.isfinite(logged[f"train/{key}"]), key
+    # Warm-up model updates come on top of the one per gradient step
+    assert model._n_model_updates == model._n_updates + 20
+
+
+def test_tennis_vec_env_with_action_noise():
+    env = make_vec_env("Tennis2D-v0", n_envs=2, seed=0, env_kwargs={"control": "velocity"})
+    noise = NormalActionNoise(np.zeros(4), 0.1 * np.ones(4))
+    model = make_model(env, action_noise=noise)
+    assert model.observation_space.shape == (21,) and model.action_space.shape == (4,)
+    model.learn(200)
+    # 2 envs: 200 steps are 100 rows of 2 transitions
+    assert model.replay_buffer.n_envs == 2 and model.replay_buffer.pos == 100
+    actions, _ = model.predict(env.reset())
+    assert actions.shape == (2, 4) and np.all(np.abs(actions) <= 1)
+    assert np.isfinite(model.logger.name_to_value["train/actor_loss"])
+
+
+def test_environment_model_fits_dynamics():
+    model = make_model(model_warmup_steps=200)
+    model.learn(120)
+    buffer = model.replay_buffer
+    obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
+    next_obs = th.as_tensor(buffer.next_observations[: buffer.pos, 0])
+    actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
+    with th.no_grad():
+        predicted = model.dynamics.predict_next_obs(obs, actions)
+    # Much better than predicting "no change"
+    assert ((predicted - next_obs) ** 2).mean() < 0.1 * ((obs - next_obs) ** 2).mean()
+
+
+def test_normalisation_follows_replay_buffer():
+    model = make_model(learning_starts=200)  # no gradient step needed
+    model.learn(200)
+    buffer = model.replay_buffer
+    obs = buffer.observations[: buffer.pos, 0]
+    delta = buffer.next_observations[: buffer.pos, 0] - obs
+    np.testing.assert_allclose(model._obs_rms.mean, obs.mean(0), atol=1e-4)
+    np.testing.assert_allclose(model._delta_rms.var, delta.var(0), rtol=1e-3, atol=1e-6)
+    model._sync_normalization()
+    np.testing.assert_allclose(model.dynamics.delta_std.numpy(), delta.std(0), rtol=1e-3, atol=1e-4)
+
+
+def test_actor_step_leaves_the_model_unchanged():
+    # No model updates in train(): only the critic and the actor may change
+    model = make_model(model_warmup_steps=0, model_train_freq=10_000)
+    model.learn(100)  # fills the buffer, no gradient step yet
+    frozen = {name: params(getattr(model, name)) for name in ("dynamics", "reward_model")}
+    frozen["transition_critic"] = params(model.transition_critic)
+    actor = params(model.actor)
+    model.train(gradient_steps=3, batch_size=32)
+    for name, weights in frozen.items():
+        assert same(weights, params(getattr(model, name))), f"{name} changed"
+    assert not same(actor, params(model.actor))
+    assert all(p.requires_grad for p in model.policy.parameters())
+
+
+def test_actor_gradient_flows_through_the_model():
+    model = make_model()
+    model.learn(120)
+    obs = th.as_tensor(model.replay_buffer.observations[:32, 0])
+    actions = th.zeros(32, 1, requires_grad=True)
+    model.model_return(obs, actions).sum().backward()
+    assert actions.grad is not None and actions.grad.abs().sum() > 0
+
+
+def test_adversarial_weight_zero_builds_no_transition_critic():
+    model = make_model(adversarial_weight=0.0)
+    model.learn(150)
+    assert model.transition_critic is None
+    assert not any(k.startswith("transition_critic") for k in model.policy.state_dict())
+    assert "transition_critic.optimizer" not in model._get_torch_save_params()[0]
+    assert not any("transition" in key for key in model.logger.name_to_value)
+    assert "train/dynamics_adversarial_loss" not in model.logger.name_to_value
+
+
+def test_adversarial_stream_trains_transition_critic():
+    model = make_model(adversarial_weight=0.5, transition_critic_steps=3)
+    before = params(model.transition_critic)
+    model.learn(150)
+    assert not same(before, params(model.transition_critic))
+    logged = model.logger.name_to_value
+    assert np.isfinite(logged["train/transition_wasserstein"])
+    assert np.isfinite(logged["train/dynamics_adversarial_loss"])
+
+
+def test_save_load_round_trip(tmp_path):
+    model = make_model(demonstrations=np.zeros((10, 3), dtype=np.float32))
+    model.learn(150)
+    model.save(tmp_path / "model.zip")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=1)
+    loaded = ModelBasedDDPG.load(tmp_path / "model.zip", env=env)
+
+    assert same(model.policy.state_dict(), loaded.policy.state_dict())
+    for name in ("actor", "critic", "dynamics", "reward_model", "transition_critic"):
+        saved = getattr(model, name).optimizer.state_dict()["state"]
+        restored = getattr(loaded, name).optimizer.state_dict()["state"]
+        assert all(th.equal(saved[k]["exp_avg"], restored[k]["exp_avg"]) for k in saved), name
+    observations = np.stack([env.observation_space.sample() for _ in range(8)])
+    np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
+    np.testing.assert_array_equal(model.demonstrations, loaded.demonstrations)
+    assert loaded._n_model_updates == model._n_model_updates
+
+    loaded.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert loaded.replay_buffer.size() == model.replay_buffer.size() == 150
+    np.testing.assert_allclose(loaded._obs_rms.mean, model._obs_rms.mean, rtol=1e-6)
+    updates = loaded._n_updates
+    loaded.learn(50, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 200 and loaded._n_updates == updates + 50
+
+
+def test_same_seed_same_weights():
+    def trained(seed: int) -> dict[str, th.Tensor]:
+        noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
+        model = make_model(seed=seed, action_noise=noise)
+        model.learn(150)
+        return {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+    first = trained(0)  # every parameter and buffer (G's normalisation too)
+    assert same(first, trained(0))
+    assert not same(first, trained(1))
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="learning_rate"):
+        make_model(learning_rate=-1e-3)
+    with pytest.raises(ValueError, match="model_learning_rate"):
+        make_model(model_learning_rate=0.0)
+    with pytest.raises(ValueError, match="adversarial_weight"):
+        make_model(adversarial_weight=-1.0)
+    with pytest.raises(ValueError, match="demo_reward"):
+        make_model(demo_reward="multiply")
+    with pytest.raises(ValueError, match=r"action space.*Discrete"):
+        make_model("CartPole-v1")
+    with pytest.raises(ValueError, match=r"demonstrations.*\(n, 3\).*\(10, 4\)"):
+        make_model(demonstrations=np.zeros((10, 4)))
+    with pytest.raises(ValueError, match=r"demonstrations.*\(n, 3\)"):
+        make_model(demonstrations=np.zeros(3))
+    with pytest.raises(ValueError, match="DemoDiscriminatorCallback needs"):
+        make_model().learn(10, callback=DemoDiscriminatorCallback())
+    with pytest.raises(ValueError, match="train_freq"):
+        DemoDiscriminatorCallback(train_freq=0)
+
+
+def test_demonstrations_from_npz(tmp_path):
+    expert = np.random.default_rng(0).normal(size=(20, 3)).astype(np.float32)
+    np.savez(tmp_path / "demo.npz", observations=expert, next_observations=expert + 1)
+    model = make_model(demonstrations=tmp_path / "demo.npz")
+    assert model.demonstrations.shape == (40, 3)
+    np.savez(tmp_path / "bad.npz", states=expert)
+    with pytest.raises(ValueError, match="observations"):
+        make_model(demonstrations=str(tmp_path / "bad.npz"))
+
+
+@pytest.mark.parametrize("demo_reward", ["replace", "add"])
+def test_demo_reward_changes_the_rewards(demo_reward):
+    # Expert states: the pendulum upright and still
+    expert = np.tile(np.array([[1.0, 0.0, 0.0]], dtype=np.float32), (50, 1))
+    model = make_model(demonstrations=expert, demo_reward=demo_reward)
+    before = params(model.demo_discriminator)
+    model.learn(150)  # learn() adds a DemoDiscriminatorCallback
+    assert not same(before, params(model.demo_discriminator))
+    assert np.isfinite(model.logger.name_to_value["train/demo_discriminator_loss"])
+
+    data = model.replay_buffer.sample(64)
+    obs, next_obs, env_rewards = data.observations, data.next_observations, data.rewards
+    with th.no_grad():
+        rewards = model.training_rewards(obs, next_obs, env_rewards)
+        disc, norm = model.demo_discriminator, model.dynamics.normalize_obs
+        demo = disc(norm(next_obs)) - disc(norm(obs))
+    expected = demo if demo_reward == "replace" else env_rewards + demo
+    th.testing.assert_close(rewards, expected)
+    assert not th.allclose(rewards, env_rewards)
+    # In "replace" mode the env reward is not modelled at all
+    assert ("train/reward_model_loss" in model.logger.name_to_value) == (demo_reward == "add")
+
+
+@pytest.mark.parametrize(
+    "callback",
+    [
+        [DemoDiscriminatorCallback(start_step=10_000)],
+        EveryNTimesteps(10_000, DemoDiscriminatorCallback()),
+    ],
+)
+def test_demo_callback_controls_discriminator_training(callback):
+    model = make_model(demonstrations=np.zeros((10, 3), dtype=np.float32))
+    before = params(model.demo_discriminator)
+    # A user's callback replaces the default one: here it never trains L
+    model.learn(150, callback=callback)
+    assert same(before, params(model.demo_discriminator))
+
+
+def test_timeouts_are_not_terminations():
+    # Pendulum only ends by its 200-step time limit
+    model = make_model(learning_starts=1000)
+    model.learn(400)
+    buffer = model.replay_buffer
+    assert buffer.dones.sum() == 2 and buffer.timeouts.sum() == 2
+    assert buffer._get_samples(np.arange(400)).dones.sum() == 0
+    model = make_model(
+        learning_starts=1000, replay_buffer_kwargs={"handle_timeout_termination": False}
+    )
+    model.learn(400)
+    assert model.replay_buffer._get_samples(np.arange(400)).dones.sum() == 2
+
+
+def test_progress_bar_and_tensorboard(tmp_path):
+    model = make_model(tensorboard_log=str(tmp_path))
+    model.learn(120, progress_bar=True)
+    assert list((tmp_path / "ModelBasedDDPG_1").glob("events.out.tfevents.*"))
+
+
+class ImageObsEnv(gym.Env):
+    observation_space = gym.spaces.Box(0, 1, (4, 4), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, False, False, {}
+
+
+def test_only_flat_observations():
+    with pytest.raises(ValueError, match=r"flat \(1-D Box\) observation space"):
+        make_model(ImageObsEnv())
+
+
+def test_float64_observations():
+    # MuJoCo envs observe float64: the replay buffer keeps it, the models must cope
+    model = make_model("Reacher-v5", demonstrations=np.zeros((5, 10)), demo_reward="add")
+    assert model.replay_buffer.observations.dtype == np.float64
+    model.learn(120)
+    assert np.isfinite(model.logger.name_to_value["train/actor_loss"])
+    assert np.isfinite(model.logger.name_to_value["train/demo_discriminator_loss"])
