@@ -242,3 +242,11 @@ def test_playing_held_poses_agrees_with_the_interception_score():
     assert played["interception"] == interception_score(env.arm, held, conditions)
     assert 0 < played["returned"] <= played["interception"]
     assert played["wall_error"] >= 0
+
+
+def test_learning_leaves_the_teacher_untouched_and_trainable(teacher):
+    before = {k: v.clone() for k, v in teacher.state_dict().items()}
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
+    student.learn(30)
+    assert all(torch.equal(before[k], v) for k, v in teacher.state_dict().items())
+    assert all(p.requires_grad for p in teacher.parameters())

@@ -18,6 +18,7 @@ from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.gan import ConditionalWGANGP
 from coachgan_sb3.isv import AnalyticFK
 from coachgan_sb3.serialization import build_module, module_spec
+from coachgan_sb3.utils import frozen
 
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
@@ -157,10 +158,10 @@ class CoachGANStudent(BaseAlgorithm):
         if isinstance(self.isv_map, str):
             spec = getattr(self, "isv_map_spec", None)
             self.isv_map = build_module(spec) if spec else AnalyticFK(self.arm)
-        self.isv_map = self.isv_map.to(self.device).requires_grad_(False).eval()
+        self.isv_map = self.isv_map.to(self.device).eval()
         self.isv_map_spec = module_spec(self.isv_map)
         if self.teacher is not None:
-            self.teacher = self.teacher.to(self.device).requires_grad_(False).eval()
+            self.teacher = self.teacher.to(self.device).eval()
             self.teacher_spec = module_spec(self.teacher)
 
     def _excluded_save_params(self) -> list[str]:
@@ -203,9 +204,11 @@ class CoachGANStudent(BaseAlgorithm):
         for _ in range(gradient_steps):
             idx = torch.randint(self._conditions.shape[0], (self.batch_size,), device=self.device)
             z = torch.randn(self.batch_size, self.policy.latent_dim, device=self.device)
-            loss, score = self.student_loss(self._conditions[idx], z)
-            self.policy.optimizer.zero_grad(set_to_none=True)
-            loss.backward()
+            # The teacher and the ISV map pass gradients on but are not trained here.
+            with frozen(self.teacher, self.isv_map):
+                loss, score = self.student_loss(self._conditions[idx], z)
+                self.policy.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
             self.policy.optimizer.step()
             losses.append(loss.item())
             scores.append(score.mean().item())

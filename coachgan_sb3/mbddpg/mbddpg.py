@@ -1,8 +1,6 @@
 import io
 import pathlib
 from collections import defaultdict
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -33,6 +31,7 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
+from coachgan_sb3.utils import frozen
 
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
@@ -45,19 +44,6 @@ def gradient_penalty(critic: nn.Module, real: th.Tensor, fake: th.Tensor) -> th.
     mixed = (alpha * real + (1 - alpha) * fake).requires_grad_(True)
     (grads,) = th.autograd.grad(critic(mixed).sum(), mixed, create_graph=True)
     return ((grads.norm(2, dim=1) - 1) ** 2).mean()
-
-
-@contextmanager
-def frozen(*modules: nn.Module | None) -> Iterator[None]:
-    """Let gradients flow through ``modules`` without computing (or storing) their own."""
-    params = [p for m in modules if m is not None for p in m.parameters() if p.requires_grad]
-    for p in params:
-        p.requires_grad_(False)
-    try:
-        yield
-    finally:
-        for p in params:
-            p.requires_grad_(True)
 
 
 def load_demonstrations(
