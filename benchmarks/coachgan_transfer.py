@@ -369,7 +369,10 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
     ax.set_aspect("equal")
     ax.set_xlim(0.5, 4.2)
     ax.set_ylim(0, 2.2)
-    ax.legend(fontsize=7, markerscale=4)
+    legend = ax.legend(fontsize=7)
+    for handle in legend.legend_handles:  # scatter dots readable in the legend, the star as is
+        if hasattr(handle, "set_sizes"):
+            handle.set_sizes([20])
     ax.set_title("2048 sampled student bat positions for one ball (cf. Fig. 8 and 10)")
     fig.tight_layout()
     fig.savefig(out / "fig8_solutions.png", dpi=120)
