@@ -12,7 +12,7 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 
-from coachgan_envs.arm import DEFAULT_BAT_LENGTH, DEFAULT_LINK_REACH, ArmSpec
+from coachgan_envs.arm import DEFAULT_BAT_LENGTH, ArmSpec
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
 
 # Collision types of the pymunk shapes.
@@ -154,9 +154,7 @@ class Tennis2DEnv(gym.Env):
     ) -> None:
         if isinstance(n_joints, bool) or not isinstance(n_joints, int | np.integer) or n_joints < 1:
             raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
-        if link_lengths is None:
-            link_lengths = (DEFAULT_LINK_REACH / n_joints,) * n_joints
-        elif len(link_lengths) != n_joints:
+        if link_lengths is not None and len(link_lengths) != n_joints:
             raise ValueError(
                 f"link_lengths must have one entry per joint (n_joints={n_joints}), "
                 f"got {len(link_lengths)}: {list(link_lengths)}"
@@ -185,7 +183,10 @@ class Tennis2DEnv(gym.Env):
                 f"max_joint_speed must be a finite number > 0, got {max_joint_speed!r}"
             )
 
-        self.arm = ArmSpec(link_lengths=tuple(link_lengths), bat_length=bat_length)
+        if link_lengths is None:
+            self.arm = ArmSpec.default(int(n_joints), bat_length=bat_length)
+        else:
+            self.arm = ArmSpec(link_lengths=tuple(link_lengths), bat_length=bat_length)
         self.court = Court(substeps=physics_substeps)
         self.launch_ranges = LaunchRanges(
             x=launch_x, y=launch_y, vx=launch_vx, vy=launch_vy, target_height=target_height
