@@ -211,13 +211,17 @@ class Tennis2DEnv(gym.Env):
             self.launch_ranges.low, self.launch_ranges.high, dtype=np.float64
         )
 
+        # The per-step arm state is kept in plain Python floats: on arrays of a few joints,
+        # numpy's per-call overhead costs more than the arithmetic (see ``step``).
         self._limits = self.arm.limits_array
-        self._low, self._high = self._limits[:, 0], self._limits[:, 1]
-        self._half_range = 0.5 * (self._high - self._low)
+        self._low = self._limits[:, 0].tolist()
+        self._high = self._limits[:, 1].tolist()
+        self._half_range = (0.5 * (self._limits[:, 1] - self._limits[:, 0])).tolist()
         self._max_delta = self.max_joint_speed * self.court.dt
         self._rest_pose = self._limits.mean(axis=1)  # normalised pose 0: straight up
-        self._q = self._rest_pose.copy()
-        self._qdot = np.zeros(n)
+        self._q: list[float] = self._rest_pose.tolist()
+        self._qdot: list[float] = [0.0] * n
+        self._n_dynamic = 3 * n + 4  # observation entries that change within an episode
         self._condition = self.launch_ranges.low.copy()
         self._trail: deque[tuple[float, float]] = deque(maxlen=150)
         self._touched: set[int] = set()  # collision types the ball began touching this substep
@@ -233,7 +237,7 @@ class Tennis2DEnv(gym.Env):
 
     @property
     def joint_angles(self) -> np.ndarray:
-        return self._q.copy()
+        return np.array(self._q)
 
     @property
     def ball_state(self) -> np.ndarray:
@@ -335,18 +339,17 @@ class Tennis2DEnv(gym.Env):
             self._condition = self._check_condition(condition)
         if joint_angles is None:
             noise = self.np_random.uniform(-1.0, 1.0, self.arm.n_joints) * self.reset_noise_scale
-            self._q = self.arm.clip(self._rest_pose + noise)
+            self._q = self.arm.clip(self._rest_pose + noise).tolist()
         else:
-            self._q = self._check_pose(joint_angles)
-        self._qdot = np.zeros(self.arm.n_joints)
+            self._q = self._check_pose(joint_angles).tolist()
+        self._qdot = [0.0] * self.arm.n_joints
 
         self._reset_world()
         x, y, vx, vy = self._condition[:4].tolist()
         self._ball.position, self._ball.velocity = (x, y), (vx, vy)
-        n = self.arm.n_joints
         self._obs_buffer = np.empty(self.observation_space.shape, dtype=np.float32)
-        self._obs_buffer[3 * n : 3 * n + 4] = self._condition[:4]  # the ball starts there
         self._obs_buffer[-N_CONDITION:] = self._condition
+        self._ball_obs = [x, y, vx, vy]  # the ball starts at its launch condition
 
         self._step_count = 0
         self._substep_count = 0
@@ -369,13 +372,18 @@ class Tennis2DEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = self._check_action(action)
-        q0, dt = self._q, self.court.dt
+        q0, dt, m = self._q, self.court.dt, self._max_delta
         if self.control == "velocity":
-            q1 = (q0 + a * (self.max_joint_speed * dt)).clip(self._low, self._high)
-        else:
-            delta = self._low + (a + 1.0) * self._half_range - q0  # to the target pose
-            q1 = q0 + delta.clip(-self._max_delta, self._max_delta)
-        qdot = (q1 - q0) / dt
+            q1 = [
+                min(hi, max(lo, q + u * m))
+                for q, u, lo, hi in zip(q0, a, self._low, self._high, strict=True)
+            ]
+        else:  # towards the target pose, at most max_joint_speed
+            q1 = [
+                q + min(m, max(-m, lo + (u + 1.0) * half - q))
+                for q, u, lo, half in zip(q0, a, self._low, self._half_range, strict=True)
+            ]
+        qdot = [(b - a) / dt for a, b in zip(q0, q1, strict=True)]
         self._set_arm_motion(q1)
 
         terminated = False
@@ -385,7 +393,9 @@ class Tennis2DEnv(gym.Env):
         for j in range(self.court.substeps):
             self._space.step(h)
             if self._touched:
-                terminated, wall_hit = self._handle_contacts(q0 + qdot * ((j + 1) * h))
+                t = (j + 1) * h
+                q = np.array([a + v * t for a, v in zip(q0, qdot, strict=True)])
+                terminated, wall_hit = self._handle_contacts(q)
                 self._touched.clear()
                 if terminated:
                     break
@@ -401,7 +411,7 @@ class Tennis2DEnv(gym.Env):
             offset = abs(self._isv["wall_impact_height"] - self._condition[4])
             reward_wall = self.beta + self.gamma * math.exp(-offset)
         self._trail.append((x, y))
-        self._obs_buffer[3 * self.arm.n_joints : 3 * self.arm.n_joints + 4] = (x, y, vx, vy)
+        self._ball_obs = [x, y, vx, vy]
 
         if self.render_mode == "human":
             self.render()
@@ -430,37 +440,50 @@ class Tennis2DEnv(gym.Env):
         terminated = bool(touched & _TERMINAL)
         return terminated, wall_hit
 
-    def _set_arm_motion(self, q1: np.ndarray) -> None:
+    def _link_frames(self, q: list[float]) -> list[tuple[float, float, float]]:
+        """``(x, y, absolute angle)`` of the start of every link for pose ``q``: the forward
+        kinematics of :meth:`ArmSpec.link_frames`, in the same order of operations, on floats."""
+        (x, y), angle, frames = self.arm.base, 0.0, []
+        for qi, length in zip(q, self.arm.link_lengths, strict=True):
+            angle += qi
+            frames.append((x, y, angle))
+            x += length * math.cos(angle)
+            y += length * math.sin(angle)
+        return frames
+
+    def _set_arm_motion(self, q1: list[float]) -> None:
         """Move every link along the chord from its FK pose for the current pose to its FK pose
         for ``q1`` over one control step; pymunk integrates the motion (and uses the link
         velocities in the collision response)."""
-        joints0, angles0 = self._frames
-        joints1, angles1 = self._frames = self.arm.link_frames(q1)
+        frames0, self._frames = self._frames, self._link_frames(q1)
         inv_dt = 1.0 / self.court.dt
-        velocities = ((joints1[:-1] - joints0[:-1]) * inv_dt).tolist()
-        spins = ((angles1 - angles0) * inv_dt).tolist()
         # The property setters called directly skip pymunk's slow __setattr__ hook.
-        for body, v, w in zip(self._links, velocities, spins, strict=True):
-            _set_velocity(body, v)
-            _set_angular_velocity(body, w)
+        for body, (x0, y0, a0), (x1, y1, a1) in zip(
+            self._links, frames0, self._frames, strict=True
+        ):
+            _set_velocity(body, ((x1 - x0) * inv_dt, (y1 - y0) * inv_dt))
+            _set_angular_velocity(body, (a1 - a0) * inv_dt)
 
     def _place_arm(self) -> None:
         """Put every link at rest at its FK pose for the current pose."""
-        self._frames = joints, angles = self.arm.link_frames(self._q)
-        for body, p, a in zip(self._links, joints[:-1].tolist(), angles.tolist(), strict=True):
-            _set_position(body, p)
-            _set_angle(body, a)
+        self._frames = self._link_frames(self._q)
+        for body, (x, y, angle) in zip(self._links, self._frames, strict=True):
+            _set_position(body, (x, y))
+            _set_angle(body, angle)
             _set_velocity(body, (0.0, 0.0))
             _set_angular_velocity(body, 0.0)
 
     # --- observation, info, validation -------------------------------------------------------
 
     def _get_obs(self) -> np.ndarray:
-        n = self.arm.n_joints
         obs = self._obs_buffer
-        np.cos(self._q, out=obs[:n])
-        np.sin(self._q, out=obs[n : 2 * n])
-        obs[2 * n : 3 * n] = self._qdot
+        q = self._q
+        obs[: self._n_dynamic] = [
+            *map(math.cos, q),
+            *map(math.sin, q),
+            *self._qdot,
+            *self._ball_obs,
+        ]
         return obs.copy()
 
     def _get_info(
@@ -472,16 +495,18 @@ class Tennis2DEnv(gym.Env):
         info["reward_wall"] = reward_wall
         return info
 
-    def _check_action(self, action: Any) -> np.ndarray:
+    def _check_action(self, action: Any) -> list[float]:
+        """The action as floats clipped to ``[-1, 1]``; a clear error for a bad one."""
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(
                 f"action must have shape {self.action_space.shape} for a "
                 f"{self.arm.n_joints}-joint arm, got {a.shape}"
             )
-        if not all(map(math.isfinite, a.tolist())):  # faster than np.isfinite on a few values
-            raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
-        return a.clip(-1.0, 1.0)
+        values = a.tolist()
+        if not all(map(math.isfinite, values)):  # faster than np.isfinite on a few values
+            raise ValueError(f"action must be finite (no NaN or inf), got {values}")
+        return [min(1.0, max(-1.0, v)) for v in values]
 
     def _check_condition(self, condition: Any) -> np.ndarray:
         c = np.asarray(condition, dtype=np.float64)
@@ -527,7 +552,7 @@ class Tennis2DEnv(gym.Env):
 
             self._renderer = CourtRenderer(self.court, self.arm, self.render_mode, self.metadata)
         return self._renderer.draw(
-            q=self._q,
+            q=np.array(self._q),
             ball=tuple(self._ball.position),
             trail=list(self._trail),
             target_height=float(self._condition[4]),
