@@ -54,8 +54,8 @@ from coachgan_sb3.evaluation import (
     student_poses,
 )
 from coachgan_sb3.expert import (
+    NormalizedPolicy,
     held_bat_rebounds,
-    observation_normalizer,
     record_isv,
     train_expert,
 )
@@ -89,7 +89,7 @@ PRESETS = {
         seeds=1, expert_steps=600_000, isv_episodes=2000, teacher_steps=1500, student_steps=1500
     ),
     "full": Preset(
-        seeds=3, expert_steps=800_000, isv_episodes=4000, teacher_steps=3000, student_steps=3000
+        seeds=3, expert_steps=800_000, isv_episodes=4000, teacher_steps=2000, student_steps=3000
     ),
 }
 
@@ -153,8 +153,7 @@ def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple
     expert, seconds["expert"] = timed(
         train_expert, preset.expert_steps, seed=seed, n_joints=EXPERT_JOINTS, progress_bar=progress
     )
-    normalize = observation_normalizer(expert)
-    wrapped = _Normalized(expert, normalize)
+    wrapped = NormalizedPolicy(expert)
     played = play_policy(wrapped, env4, held)
     results["expert"] = {
         **played,
@@ -253,7 +252,7 @@ def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple
             progress_bar=False,
         )
         extra["ppo_scratch_steps"] = int(scratch.num_timesteps)
-        wrapped5 = _Normalized(scratch, observation_normalizer(scratch))
+        wrapped5 = NormalizedPolicy(scratch)
         results["ppo_scratch_5_joints"] = {
             **play_policy(wrapped5, env5, held),
             "held_pose_interception": interception_score(
@@ -280,16 +279,6 @@ def _expert_contact(expert, env: Tennis2DEnv, condition: np.ndarray) -> np.ndarr
         if terminated:
             break
     return info.get("bat_position", np.full(2, np.nan))
-
-
-class _Normalized:
-    """A model whose ``predict`` first normalises observations (for a VecNormalize expert)."""
-
-    def __init__(self, model, normalize) -> None:
-        self.model, self.normalize = model, normalize
-
-    def predict(self, obs, deterministic=True):
-        return self.model.predict(self.normalize(obs), deterministic=deterministic)
 
 
 def aggregate(per_seed: list[dict]) -> dict[str, Any]:

@@ -1,9 +1,10 @@
-"""Env steps per second of Tennis2D beside Gymnasium's Reacher-v5 and Pendulum-v1, same run.
+"""Env steps per second of this package's envs beside Gymnasium's Reacher-v5 and Pendulum-v1.
 
 Every env is made with ``gym.make`` (so all carry the same standard wrappers) and stepped with
 pre-drawn uniform random actions, resetting when an episode ends (reset time counts). The envs
-take turns for several rounds and the table reports medians, with each Tennis2D variant's
-speed as a ratio of Reacher-v5's measured in the same round. It also times the batched
+take turns for several rounds and the table reports medians, with each env's speed as a ratio
+of Reacher-v5's measured in the same round (goals: Tennis2D at least 1.0, the 2-link planar
+reacher at least 0.9). It also times the batched
 interception check on 500 launches. Usage::
 
     python benchmarks/env_throughput.py --out benchmarks/results
@@ -20,7 +21,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+import coachgan_envs  # noqa: F401  (registers this package's ids)
 from coachgan_envs import ArmSpec, LaunchRanges
 from coachgan_envs.tennis.interception import check_interception
 
@@ -29,6 +30,11 @@ ENVS = {
     "Tennis2D-v0 velocity 5j": ("Tennis2D-v0", {"control": "velocity", "n_joints": 5}),
     "Tennis2D-v0 pose 4j": ("Tennis2D-v0", {"control": "pose", "n_joints": 4}),
     "Tennis2D-v0 pose 5j": ("Tennis2D-v0", {"control": "pose", "n_joints": 5}),
+    "PlanarReacher-v0 torque 2l": ("PlanarReacher-v0", {}),
+    "PlanarReacher-v0 pose 2l": ("PlanarReacher-v0", {"control": "pose"}),
+    "PlanarReacher-v0 torque 4l": ("PlanarReacher-v0", {"n_links": 4}),
+    "PlanarReacherGoal-v0 2l": ("PlanarReacherGoal-v0", {}),
+    "UnityReacher-v0": ("UnityReacher-v0", {}),
     "Reacher-v5": ("Reacher-v5", {}),
     "Pendulum-v1": ("Pendulum-v1", {}),
 }
@@ -87,11 +93,11 @@ def main() -> None:
     }
     check = {f"{n}j": launches_per_second(n) for n in (4, 5)}
 
-    print(f"{'env':<26} {'steps/s':>10} {'vs ' + BASELINE:>14}")
+    print(f"{'env':<28} {'steps/s':>10} {'vs ' + BASELINE:>14}")
     for name, r in results.items():
-        print(f"{name:<26} {r['steps_per_second']:>10.0f} {r[f'ratio_to_{BASELINE}']:>14.2f}")
+        print(f"{name:<28} {r['steps_per_second']:>10.0f} {r[f'ratio_to_{BASELINE}']:>14.2f}")
     for name, rate in check.items():
-        print(f"{'interception check ' + name:<26} {rate:>10.0f} launches/s")
+        print(f"{'interception check ' + name:<28} {rate:>10.0f} launches/s")
 
     args.out.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -110,7 +116,7 @@ def main() -> None:
     except ImportError:
         print("matplotlib missing: no plot")
     else:
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+        fig, ax = plt.subplots(figsize=(8, 4.5))
         names = list(results)
         ax.barh(names, [results[n]["steps_per_second"] for n in names], color="tab:blue")
         ax.set_xlabel("env steps per second (median of rounds)")

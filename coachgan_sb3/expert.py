@@ -8,11 +8,14 @@ paper's MDP) leaves the bat moving at contact and PPO needs several times longer
 The recipe (measured in ``benchmarks/RESULTS.md``): 8 envs, observations normalised by
 ``VecNormalize``, an initial action noise of ``exp(-1)``, a learning rate decaying linearly to
 0, and a ``contact_bonus`` of 2 on top of the paper's eq. 6 reward; the bonus pays for the
-interception itself, which is the skill CoachGAN transfers.
+interception itself, which is the skill CoachGAN transfers. PPO's interception rate wanders by a
+few points between updates even late in training, so :func:`train_expert` keeps the weights
+that intercepted most of a set of validation launches (:class:`KeepBestInterception`).
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import gymnasium as gym
@@ -22,7 +25,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.tennis.court import LaunchRanges
+from coachgan_envs.tennis.env import Tennis2DEnv
 from coachgan_envs.wrappers import ISVRecorder
+from coachgan_sb3.evaluation import play_policy
 
 EXPERT_ENV_KWARGS = {"control": "pose", "contact_bonus": 2.0}
 
@@ -53,6 +59,11 @@ def make_tennis_vec_env(
     return venv
 
 
+#: Seed of the validation launches of :func:`train_expert` (the transfer benchmark's held-out
+#: launches use another).
+VALIDATION_SEED = 2_024
+
+
 def train_expert(
     total_timesteps: int = 800_000,
     n_envs: int = 8,
@@ -61,13 +72,27 @@ def train_expert(
     callback: BaseCallback | list[BaseCallback] | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
+    validation_launches: int = 200,
+    eval_freq: int = 100_000,
     **ppo_kwargs: Any,
 ) -> PPO:
     """Train the PPO expert; its env (``model.get_env()``) is a ``VecNormalize`` of recorded
-    Tennis2D envs, so ``callback`` may be a :class:`TeacherTrainingCallback`."""
+    Tennis2D envs, so ``callback`` may be a :class:`TeacherTrainingCallback`.
+
+    With ``validation_launches > 0`` the returned model holds the weights (and observation
+    statistics) that intercepted the most of that many validation launches, evaluated every
+    ``eval_freq`` steps and at the end; ``0`` returns the last weights.
+    """
     venv = VecNormalize(make_tennis_vec_env(n_envs, seed, n_joints), norm_reward=False)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=verbose, **{**PPO_KWARGS, **ppo_kwargs})
-    return model.learn(total_timesteps, callback=callback, progress_bar=progress_bar)
+    callbacks = [] if callback is None else callback if isinstance(callback, list) else [callback]
+    if validation_launches:
+        launches = LaunchRanges().sample(
+            np.random.default_rng(VALIDATION_SEED), validation_launches
+        )
+        env = Tennis2DEnv(n_joints=n_joints, control=EXPERT_ENV_KWARGS["control"])
+        callbacks.append(KeepBestInterception(env, launches, eval_freq, verbose=verbose))
+    return model.learn(total_timesteps, callback=callbacks, progress_bar=progress_bar)
 
 
 def observation_normalizer(model: PPO):
@@ -76,6 +101,71 @@ def observation_normalizer(model: PPO):
     if isinstance(env, VecNormalize):
         return env.normalize_obs
     return lambda obs: obs
+
+
+class NormalizedPolicy:
+    """``model`` behind a ``predict`` that takes raw env observations (normalising them as the
+    model's ``VecNormalize`` does), for evaluation on a plain env."""
+
+    def __init__(self, model: PPO) -> None:
+        self.model, self.normalize = model, observation_normalizer(model)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True):
+        return self.model.predict(self.normalize(obs), deterministic=deterministic)
+
+
+class KeepBestInterception(BaseCallback):
+    """Every ``eval_freq`` env steps and at the end of training, play ``launches`` on ``env``
+    with the deterministic policy; when training ends, restore the weights and observation
+    statistics that intercepted the most.
+
+    Args:
+        env: an unwrapped Tennis2D env with the training env's arm and control.
+        launches: ``(n, 5)`` validation launch conditions.
+        eval_freq: env steps (summed over the vectorised envs) between evaluations.
+        verbose: 1 prints every evaluation.
+    """
+
+    def __init__(
+        self, env: Tennis2DEnv, launches: np.ndarray, eval_freq: int, verbose: int = 0
+    ) -> None:
+        super().__init__(verbose)
+        self.env, self.launches, self.eval_freq = env, launches, eval_freq
+        self.best_interception = -1.0
+        self.history: list[tuple[int, float]] = []  # (num_timesteps, interception)
+
+    def _on_training_start(self) -> None:
+        self._next = self.num_timesteps + self.eval_freq
+        self._best_state: tuple[dict, Any] | None = None
+
+    def _evaluate(self) -> None:
+        score = play_policy(NormalizedPolicy(self.model), self.env, self.launches)["interception"]
+        self.history.append((self.num_timesteps, score))
+        if self.verbose:
+            print(f"step {self.num_timesteps}: validation interception {score:.3f}")
+        if score > self.best_interception:
+            self.best_interception = score
+            venv = self.model.get_env()
+            obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
+            self._best_state = (
+                copy.deepcopy(self.model.policy.state_dict()),
+                copy.deepcopy(obs_rms),
+            )
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.eval_freq
+            self._evaluate()
+        return True
+
+    def _on_training_end(self) -> None:
+        if not self.history or self.history[-1][0] != self.num_timesteps:
+            self._evaluate()
+        state, obs_rms = self._best_state
+        self.model.policy.load_state_dict(state)
+        if obs_rms is not None:
+            self.model.get_env().obs_rms = obs_rms
+        self.logger.record("eval/best_validation_interception", self.best_interception)
 
 
 def record_isv(

@@ -84,7 +84,10 @@ class ConditionalWGANGP(nn.Module):
         hidden: hidden layer widths of both networks (paper: two layers of 128 ReLU units).
         gp_weight: gradient-penalty weight lambda (paper: 10).
         n_critic: critic steps per generator step.
-        learning_rate: Adam learning rate of both networks.
+        learning_rate: Adam learning rate of both networks. 3e-4 rather than WGAN-GP's usual
+            1e-4: in the 1500 steps of the transfer benchmark's budget, 1e-4 left the critic's
+            peaks blurred across nearby launches and 5-joint students missed high balls
+            (interception 0.81 against 0.96 with 3e-4 on the same expert data, seed 1).
         betas: Adam betas of both networks.
         batch_size: samples per critic and generator step.
         guess_fraction: share of each critic batch's generated samples replaced by uninformed
@@ -103,7 +106,7 @@ class ConditionalWGANGP(nn.Module):
         hidden: Sequence[int] = (128, 128),
         gp_weight: float = 10.0,
         n_critic: int = 5,
-        learning_rate: float = 1e-4,
+        learning_rate: float = 3e-4,
         betas: tuple[float, float] = (0.5, 0.9),
         batch_size: int = 256,
         guess_fraction: float = 0.25,

@@ -1,0 +1,60 @@
+"""The PPO expert recipe: keeping the weights that intercepted the most validation launches."""
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecNormalize
+
+from coachgan_envs import LaunchRanges, Tennis2DEnv
+from coachgan_sb3.evaluation import play_policy
+from coachgan_sb3.expert import (
+    KeepBestInterception,
+    NormalizedPolicy,
+    make_tennis_vec_env,
+    train_expert,
+)
+
+
+def launches(n: int = 12) -> np.ndarray:
+    return LaunchRanges().sample(np.random.default_rng(7), n)
+
+
+def test_train_expert_evaluates_on_schedule_and_returns_the_best_weights():
+    env = Tennis2DEnv(n_joints=4, control="pose")
+    keep = KeepBestInterception(env, launches(), eval_freq=256)
+    model = train_expert(
+        1024, n_envs=2, seed=2, callback=keep, validation_launches=0, n_steps=128, batch_size=64
+    )
+    assert [s for s, _ in keep.history] == [256, 512, 768, 1024]
+    assert keep.best_interception == max(score for _, score in keep.history)
+    # The returned model plays the validation launches exactly as the best evaluation did.
+    replay = play_policy(NormalizedPolicy(model), env, launches())["interception"]
+    assert replay == keep.best_interception
+
+
+def test_keep_best_restores_the_weights_and_statistics_of_the_best_evaluation():
+    env = Tennis2DEnv(n_joints=4, control="pose")
+    venv = VecNormalize(make_tennis_vec_env(2, seed=0), norm_reward=False)
+    model = PPO("MlpPolicy", venv, seed=0)
+    model.set_logger(configure(None, []))
+    keep = KeepBestInterception(env, launches(30), eval_freq=10**9)
+    keep.init_callback(model)
+    keep.on_training_start({}, {})
+    candidates = []
+    gen = torch.Generator().manual_seed(0)
+    for i in range(4):
+        with torch.no_grad():  # a different policy and observation scaling each round
+            for p in model.policy.parameters():
+                p.add_(0.5 * torch.randn(p.shape, generator=gen))
+        venv.obs_rms.mean = np.full_like(venv.obs_rms.mean, 0.1 * i)
+        keep._evaluate()
+        weights = {k: v.clone() for k, v in model.policy.state_dict().items()}
+        candidates.append((keep.history[-1][1], weights, venv.obs_rms.mean.copy()))
+    keep.on_training_end()
+    scores = [c[0] for c in candidates]
+    best = scores.index(max(scores))  # the first of equal bests
+    assert keep.best_interception == scores[best]
+    for name, value in model.policy.state_dict().items():
+        assert torch.equal(value, candidates[best][1][name])
+    np.testing.assert_array_equal(venv.obs_rms.mean, candidates[best][2])
