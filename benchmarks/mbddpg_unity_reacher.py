@@ -1,0 +1,306 @@
+"""Episodes to solve the Unity-style reacher (``UnityReacher-v0``) with many arms at once.
+
+The reference: the paper reports solving Unity's Reacher in about 184 episodes with 20 arms and
+548 with one (:data:`PAPER`). This script trains ModelBasedDDPG (and, for comparison, SB3's DDPG
+or TD3) on ``--arms`` copies of ``UnityReacher-v0`` in one vectorised env and scores the run the
+way Unity/Udacity do (:class:`coachgan_envs.reacher.unity.UnityScoreTracker`):
+
+- An *episode* is 1000 env steps of every arm at once (all arms start and end together, as in
+  Unity's 20-arm build); an arm's score is the undiscounted sum of its rewards (+0.1 per step
+  with the hand in the goal, so at most 100); the episode's score is the mean over the arms.
+- *Solved* at episode ``k`` (1-based) when ``k >= 100`` and the mean of episodes ``k-99 .. k``
+  is at least 30; ``solved_episode`` is that ``k`` (Udacity's convention counts the same window).
+
+Matched settings (``unity_settings``): every algorithm gets ``mbddpg_vs_ddpg.COMMON`` (learning
+rate 1e-3, batch 256, tau 0.005, actor/critic ``[400, 300]``, Gaussian action noise 0.1) with the
+changes a 1000-step, 20-arm task calls for: gamma 0.99 (the usual value for Unity's Reacher;
+0.98 in ``mbddpg_vs_ddpg`` suits 50-200-step episodes), a replay buffer of 1e6 transitions (50
+episodes of 20 arms) and a warm-up of 300 uniformly random steps *per arm* (``learning_starts``
+counts transitions, 20 of them per vectorised step). ``train_freq`` is one vectorised step (one
+step of every arm), with ``gradient_steps`` per vectorised step as in ``mbddpg_vs_ddpg`` (DDPG
+and TD3 1, ModelBasedDDPG its ``MBDDPG_KWARGS``: 2 actor-critic updates, model updates every 4th
+of them, 300 model updates before the first actor update). That is 1 (DDPG) or 2 (ModelBasedDDPG)
+updates per 20 transitions: already more than the "10 updates every 20 steps" (0.5 per
+vectorised step) of the usual Udacity DDPG solutions, and about what a CPU affords: an episode
+is 1000 vectorised steps, so each update per step is 1000 updates per episode (on one loaded
+core, about 45 s per episode for DDPG and 90 s for ModelBasedDDPG; stepping the 20 arms is
+under 2 ms of each step). ``--common-kwargs`` and ``--mbddpg-kwargs`` (JSON) override them.
+
+A run stops at the first of: solved, ``--max-episodes`` episodes, ``--max-minutes`` of
+wall-clock (a partly run episode is then not counted). Writes ``DIR/results.json``, shaped
+``{algo: {"arms", "episodes_run", "solved_episode" (null if not), "episode_scores",
+"moving_average", "episode_seconds", "seconds", "seconds_per_episode", "steps_run",
+"seconds_per_step", "stopped_by": "solved"|"max_episodes"|"max_minutes"}, "paper": {...},
+"command": [...], "settings": {...}}``, rewritten after each algorithm (``seconds_per_step``:
+wall-clock per vectorised step once learning has started, so 1000 times it is an episode's cost
+after the warm-up; ``steps_run`` counts vectorised steps, a partly run last episode included),
+and ``DIR/scores.png`` (each episode's score, its 100-episode moving average and the line at
+30), and prints a line per episode. MuJoCo writes its warnings to ``MUJOCO_LOG.TXT`` in the
+working directory.
+
+Timing:      python benchmarks/mbddpg_unity_reacher.py --arms 20 --max-minutes 2 \
+                 --algos ModelBasedDDPG --out /tmp/unity_timing
+Benchmark:   nice -n 10 python benchmarks/mbddpg_unity_reacher.py --arms 20 --max-episodes 300 \
+                 --algos ModelBasedDDPG DDPG --seed 0 --out benchmarks/results/mbddpg_unity_reacher
+"""
+
+import argparse
+import copy
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mbddpg_vs_ddpg import ALGORITHMS, COMMON, MBDDPG_KWARGS, write_json_atomic  # noqa: E402
+
+import coachgan_envs  # noqa: E402, F401  (registers UnityReacher-v0)
+from coachgan_envs.reacher.unity import (  # noqa: E402
+    SOLVED_SCORE,
+    SOLVED_WINDOW,
+    UnityScoreTracker,
+)
+
+ENV_ID = "UnityReacher-v0"
+EPISODE_STEPS = 1000  # UnityReacher-v0's registered time limit (Unity's MaxStep 4000 / 4)
+PAPER = {"episodes_to_solve_20_arms": 184, "episodes_to_solve_1_arm": 548}
+ACTION_NOISE_STD = 0.1
+WARMUP_STEPS_PER_ARM = 300  # COMMON's learning_starts, per arm
+
+
+def unity_settings(arms: int) -> dict[str, Any]:
+    """The settings every algorithm gets for ``arms`` arms (see the module docstring)."""
+    return dict(
+        copy.deepcopy(COMMON),
+        gamma=0.99,
+        buffer_size=1_000_000,
+        learning_starts=WARMUP_STEPS_PER_ARM * arms,
+        train_freq=1,
+        gradient_steps=1,
+    )
+
+
+def algorithm_kwargs(
+    algo: str, common: dict[str, Any], mbddpg_kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """``common`` plus, for ModelBasedDDPG, its own settings (as ``mbddpg_vs_ddpg.run``)."""
+    kwargs = copy.deepcopy(common)
+    if algo == "ModelBasedDDPG":
+        own = copy.deepcopy(mbddpg_kwargs)
+        # Model networks are added to the matched actor/critic sizes, not put in their place
+        policy_kwargs = {**kwargs.get("policy_kwargs", {}), **own.pop("policy_kwargs", {})}
+        kwargs.update(own, policy_kwargs=policy_kwargs)
+    return kwargs
+
+
+class UnityScoreCallback(BaseCallback):
+    """Feeds every vectorised step's rewards and dones to a :class:`UnityScoreTracker`, prints a
+    line per episode, and stops training when solved, after ``max_episodes`` episodes or after
+    ``max_seconds`` of wall-clock."""
+
+    def __init__(self, arms: int, max_episodes: int, max_seconds: float, label: str = ""):
+        super().__init__()
+        self.tracker = UnityScoreTracker(arms)
+        self.max_episodes = max_episodes
+        self.max_seconds = max_seconds
+        self.label = label
+        self.moving_average: list[float] = []
+        self.episode_seconds: list[float] = []
+        self.stopped_by = "max_episodes"  # if learn() runs out of timesteps first
+        self.start = 0.0
+        self._last = 0.0
+        self.learning_start: tuple[int, float] | None = None  # (timesteps, wall time)
+
+    def _on_training_start(self) -> None:
+        self.start = self._last = time.perf_counter()
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def seconds_per_step(self) -> float | None:
+        """Wall-clock per vectorised step (one step of every arm, with its updates) since
+        learning started: x 1000 the cost of an episode once warm-up is over."""
+        if self.learning_start is None:
+            return None
+        timesteps, wall = self.learning_start
+        steps = (self.num_timesteps - timesteps) // self.tracker.n_arms
+        return (time.perf_counter() - wall) / steps if steps > 0 else None
+
+    def _on_step(self) -> bool:
+        if self.learning_start is None and self.num_timesteps > self.model.learning_starts:
+            self.learning_start = (self.num_timesteps, time.perf_counter())
+        tracker = self.tracker
+        for score in tracker.update(self.locals["rewards"], self.locals["dones"]):
+            now = time.perf_counter()
+            self.episode_seconds.append(now - self._last)
+            self._last = now
+            self.moving_average.append(tracker.moving_average)
+            print(
+                f"{self.label} episode {len(tracker.episode_scores):4d}  score {score:6.2f}  "
+                f"avg{tracker.window} {tracker.moving_average:6.2f}  "
+                f"elapsed {now - self.start:8.1f} s",
+                flush=True,
+            )
+        if tracker.solved:
+            self.stopped_by = "solved"
+        elif len(tracker.episode_scores) >= self.max_episodes:
+            self.stopped_by = "max_episodes"
+        elif self.elapsed() >= self.max_seconds:
+            self.stopped_by = "max_minutes"
+        else:
+            return True
+        return False
+
+
+def run(
+    algo: str,
+    arms: int,
+    seed: int,
+    max_episodes: int,
+    max_minutes: float,
+    kwargs: dict[str, Any],
+    episode_steps: int = EPISODE_STEPS,
+) -> dict[str, Any]:
+    env_kwargs = {} if episode_steps == EPISODE_STEPS else {"max_episode_steps": episode_steps}
+    env = make_vec_env(ENV_ID, n_envs=arms, seed=seed, env_kwargs=env_kwargs)
+    n_actions = env.action_space.shape[0]
+    # SB3 gives each of the arms its own copy of the noise process
+    noise = NormalActionNoise(np.zeros(n_actions), ACTION_NOISE_STD * np.ones(n_actions))
+    model = ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
+    callback = UnityScoreCallback(arms, max_episodes, 60.0 * max_minutes, label=algo)
+    # One vectorised step more than max_episodes needs: the callback stops the run
+    model.learn((max_episodes * episode_steps + 1) * arms, callback=callback)
+    seconds = callback.elapsed()
+    seconds_per_step = callback.seconds_per_step()
+    env.close()
+    tracker = callback.tracker
+    episodes = len(tracker.episode_scores)
+    return {
+        "arms": arms,
+        "episodes_run": episodes,
+        "solved_episode": tracker.solved_episode,
+        "episode_scores": tracker.episode_scores,
+        "moving_average": callback.moving_average,
+        "episode_seconds": callback.episode_seconds,
+        "seconds": seconds,
+        "seconds_per_episode": seconds / episodes if episodes else None,
+        "steps_run": model.num_timesteps // arms,
+        "seconds_per_step": seconds_per_step,
+        "stopped_by": callback.stopped_by,
+    }
+
+
+def plot(results: dict[str, dict[str, Any]], path: Path) -> None:
+    import os
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i, (algo, res) in enumerate(results.items()):
+        x = np.arange(1, len(res["episode_scores"]) + 1)
+        ax.plot(x, res["episode_scores"], color=f"C{i}", alpha=0.35, label=f"{algo} episode")
+        ax.plot(
+            x, res["moving_average"], color=f"C{i}", label=f"{algo} {SOLVED_WINDOW}-episode mean"
+        )
+        if res["solved_episode"]:
+            ax.axvline(res["solved_episode"], color=f"C{i}", linestyle=":", linewidth=1)
+    ax.axhline(SOLVED_SCORE, color="k", linestyle="--", linewidth=1, label="solved (30)")
+    arms = next(iter(results.values()))["arms"] if results else "?"
+    ax.set(
+        title=f"{ENV_ID}, {arms} arms (paper: solved in {PAPER['episodes_to_solve_20_arms']} "
+        f"episodes with 20 arms, {PAPER['episodes_to_solve_1_arm']} with 1)",
+        xlabel="episode",
+        ylabel="score (mean over the arms)",
+    )
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--arms", type=int, default=20)
+    parser.add_argument("--max-episodes", type=int, default=300)
+    parser.add_argument("--algos", nargs="+", default=["ModelBasedDDPG"], choices=list(ALGORITHMS))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--max-minutes", type=float, default=math.inf, help="wall-clock limit per algorithm"
+    )
+    parser.add_argument(
+        "--episode-steps",
+        type=int,
+        default=EPISODE_STEPS,
+        help="for smoke tests only: shorter episodes than Unity's 1000 steps",
+    )
+    parser.add_argument(
+        "--common-kwargs",
+        type=json.loads,
+        default={},
+        help="JSON overriding the matched settings of every algorithm",
+    )
+    parser.add_argument(
+        "--mbddpg-kwargs", type=json.loads, default={}, help="JSON overriding MBDDPG_KWARGS"
+    )
+    parser.add_argument("--out", type=Path, required=True, help="directory for the results")
+    args = parser.parse_args()
+    if args.arms < 1 or args.max_episodes < 1 or args.episode_steps < 1:
+        parser.error("--arms, --max-episodes and --episode-steps must be >= 1")
+
+    th.set_num_threads(1)
+    args.out.mkdir(parents=True, exist_ok=True)
+    common = {**unity_settings(args.arms), **args.common_kwargs}
+    mbddpg_kwargs = {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
+    settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
+    results: dict[str, dict[str, Any]] = {}
+    for algo in args.algos:
+        results[algo] = run(
+            algo,
+            args.arms,
+            args.seed,
+            args.max_episodes,
+            args.max_minutes,
+            settings[algo],
+            args.episode_steps,
+        )
+        res = results[algo]
+        print(
+            f"{algo}: {res['episodes_run']} episodes in {res['seconds']:.0f} s "
+            f"({res['seconds_per_episode']} s/episode), solved at {res['solved_episode']}, "
+            f"stopped by {res['stopped_by']} (paper: {PAPER['episodes_to_solve_20_arms']} "
+            f"episodes with 20 arms, {PAPER['episodes_to_solve_1_arm']} with 1)",
+            flush=True,
+        )
+        out = {
+            **results,
+            "paper": PAPER,
+            "command": sys.argv,
+            "settings": {
+                "env_id": ENV_ID,
+                "episode_steps": args.episode_steps,
+                "seed": args.seed,
+                "action_noise_std": ACTION_NOISE_STD,
+                "torch_threads": th.get_num_threads(),
+                "algorithms": {a: settings[a] for a in results},
+            },
+        }
+        write_json_atomic(args.out / "results.json", out)
+        plot(results, args.out / "scores.png")
+    print(f"wrote {args.out}/results.json and scores.png")
+
+
+if __name__ == "__main__":
+    main()
