@@ -244,6 +244,7 @@ def test_goal_ranges_and_reset_options():
         ({"reward_in_goal": float("inf")}, "reward_in_goal"),
         ({"gravity": -9.81}, "gravity"),
         ({"joint_damping": "x"}, "joint_damping"),
+        ({"joint_armature": -1.0}, "joint_armature"),
         ({"frame_skip": 0}, "frame_skip"),
         ({"frame_skip": 2.5}, "frame_skip"),
         ({"reset_noise_scale": -1.0}, "reset_noise_scale"),
@@ -321,6 +322,41 @@ def test_envs_module_does_not_import_torch():
         "assert 'torch' not in sys.modules, 'torch imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def held_saturated_actions(rng: np.random.Generator, steps: int) -> np.ndarray:
+    """A learning policy's kind of actions: each torque saturated at +-1 and held for 5 to 60 steps,
+    with Gaussian exploration noise of std 0.1 on top."""
+    actions = np.empty((steps, 4))
+    t = 0
+    while t < steps:
+        hold = int(rng.integers(5, 60))
+        actions[t : t + hold] = rng.choice([-1.0, 1.0], 4)
+        t += hold
+    return np.clip(actions + 0.1 * rng.standard_normal((steps, 4)), -1.0, 1.0)
+
+
+def test_held_saturated_torques_stay_stable():
+    """Regression: held, saturated torques spin the arm up and swing its links past the hinges'
+    gimbal pole (a link along its joint's first axis). With the ``implicitfast`` integrator and
+    no armature, MuJoCo warned "Nan, Inf or huge value in QACC" there and reset the arm mid-episode
+    in 3 of these 6 episodes (at steps 174, 553, 292); the ``implicit`` integrator without the
+    armature threw a joint to 481 rad/s in another, silently. Now the speeds stay below 17."""
+    import mujoco
+
+    env = UnityReacherEnv()
+    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    rng = np.random.default_rng(0)
+    peak = 0.0
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        for t, action in enumerate(held_saturated_actions(rng, 1000)):
+            obs = env.step(action)[0]
+            speed = np.abs(env.data.qvel).max()
+            assert env.data.warning[bad_qacc].number == 0, f"unstable: seed {seed}, step {t}"
+            assert np.all(np.isfinite(obs)) and speed < 100.0, (seed, t, speed)
+            peak = max(peak, speed)
+    assert peak > 10.0  # the arm did spin up (full torque against the damping: 7.5 rad/s)
 
 
 # --- solvable, not trivial --------------------------------------------------------------------

@@ -25,6 +25,32 @@ DRLND "Continuous Control" project):
 - Score: the undiscounted sum of an arm's rewards over its episode; with 20 arms, the mean over
   the arms of each episode; solved when the mean of that over 100 consecutive episodes is at
   least 30 (:data:`SOLVED_SCORE`, :data:`SOLVED_WINDOW`, :class:`UnityScoreTracker`).
+
+What is MuJoCo's own, and why (numerics):
+
+- Each joint is two hinges, ``*_x`` then ``*_y`` about the once-rotated y axis (Cardan angles).
+  They have a gimbal pole that Unity's swing-twist joint has not: when a link lies along its
+  joint's first axis (the upper arm horizontal along x, or the forearm along the upper arm's x
+  axis), ``*_x`` only spins the link about its own long axis, whose inertia is tiny (0.24 for
+  the whole arm, 0.12 for the forearm, against 122 and 12 for a swing at rest), and a link
+  swinging past the pole must spin fast about that axis.
+- There the Coriolis and gyroscopic forces are large and change fast with the joint speeds.
+  MuJoCo's ``implicitfast`` integrator takes them explicitly, and at the 0.02 s step that was
+  unstable under the persistent, saturated torques of a learning policy (about 1 env step in
+  10,000 in 20-arm DDPG training, 2 episodes in 3 under held bang-bang torques: MuJoCo's
+  "Nan, Inf or huge value in QACC", then its reset of the arm mid-episode). Halving the step
+  only moves the edge (unstable again with ``joint_damping`` 17 instead of 20).
+- So the step is Unity's 0.02 s with the ``implicit`` integrator, which also integrates the
+  speed dependence of the Coriolis forces implicitly, and every hinge has an ``armature`` of 1
+  (:data:`JOINT_ARMATURE`, a rotor inertia: 0.8 % of the shoulder's and 8 % of the elbow's
+  swing inertia at rest, 4 to 8 times the spin inertia at the pole). Without it ``implicit``
+  turns near-singular at the pole and throws a joint's speed to hundreds or thousands of rad/s
+  for a step (with no warning); with it the speeds stay physical (at most about 20 rad/s under
+  held saturated torques). The armature moves an env step about as far from the model without
+  it as the 0.02 s step errs anyway (median 0.014 rad and 0.3 rad/s from a fine-step
+  reference, against 0.012 rad and 0.25 rad/s). It holds down to ``joint_damping`` 10 (twice
+  the default joint speeds) at the default gravity; below that it may not. The cost is about a
+  fifth of the step rate (``implicit`` does more work per physics step than ``implicitfast``).
 """
 
 from __future__ import annotations
@@ -63,6 +89,9 @@ GOAL_ORBIT_RADIUS = 8.0
 GOAL_RADIUS = 2.5
 #: Radius of the hand sphere (Unity: scale 2 on a unit-diameter sphere).
 HAND_RADIUS = 1.0
+#: Rotor inertia added to every hinge: keeps the ``implicit`` integrator stable near the hinges'
+#: gimbal pole (see the module docstring, "numerics").
+JOINT_ARMATURE = 1.0
 #: Unity's fastest goal: 1 degree per 0.02 s physics step, in rad/s (about 0.873).
 MAX_GOAL_SPEED = math.radians(1.0) / PHYSICS_TIMESTEP
 #: Distances from the shoulder pivot down to the link centres, the elbow and the hand.
@@ -89,8 +118,10 @@ _XML = """
 <mujoco model="unity_reacher">
   <compiler angle="radian" autolimits="true"/>
   <!-- Unity's 0.02 s physics step. The arm does not collide with itself or the goal (the goal is
-       a trigger, the hand-goal test is done in Python), so contacts are off. -->
-  <option timestep="{timestep}" gravity="0 0 {gravity}" integrator="implicitfast">
+       a trigger, the hand-goal test is done in Python), so contacts are off. "implicit" (not
+       "implicitfast") and the joints' armature keep the step stable at the hinges' gimbal pole
+       (module docstring, "numerics"). -->
+  <option timestep="{timestep}" gravity="0 0 {gravity}" integrator="implicit">
     <flag contact="disable"/>
   </option>
   <visual>
@@ -98,7 +129,7 @@ _XML = """
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <default>
-    <joint type="hinge" damping="{damping}"/>
+    <joint type="hinge" damping="{damping}" armature="{armature}"/>
     <motor gear="{gear}" ctrlrange="-1 1"/>
     <geom contype="0" conaffinity="0"/>
   </default>
@@ -192,7 +223,9 @@ class UnityReacherEnv(gym.Env):
     clipped (as Unity's ``Mathf.Clamp``); NaN, infinite or wrongly shaped actions raise
     ``ValueError``. Unity pushes each link with a world-frame torque; here the torques act in
     the joints (MuJoCo motors), the usual robot-arm model, and every joint has a viscous damping
-    (``joint_damping``) that stands in for Unity's default 7 rad/s cap on a body's spin.
+    (``joint_damping``) that stands in for Unity's default 7 rad/s cap on a body's spin, and a
+    small rotor inertia (``joint_armature``) that keeps the integration stable where the two
+    hinges of a joint line up (the module docstring says why).
 
     ## Observation space
 
@@ -260,7 +293,10 @@ class UnityReacherEnv(gym.Env):
     - ``reward_in_goal`` (0.1): reward of a step that ends with the hand in the goal.
     - ``gravity`` (9.81): Unity's ``gravity`` parameter (docs: 4 to 20).
     - ``joint_damping`` (20.0): viscous damping of every joint (torque per rad/s); a joint
-      driven at full torque settles near 150 / 20 = 7.5 rad/s, about Unity's spin cap.
+      driven at full torque settles near 150 / 20 = 7.5 rad/s, about Unity's spin cap. Below
+      about 10 the faster arm may make the simulation unstable.
+    - ``joint_armature`` (1.0, :data:`JOINT_ARMATURE`): rotor inertia added to every hinge;
+      0 lets the joint speeds spike at the hinges' gimbal pole (see the module docstring).
     - ``frame_skip`` (4): 0.02 s physics steps per env step (Unity's decision period).
     - ``reset_noise_scale`` (0.0): uniform noise on the initial joint angles (rad) and speeds.
     - ``render_mode`` (``None``): ``None``, ``"rgb_array"`` (``height x width x 3`` uint8,
@@ -289,6 +325,7 @@ class UnityReacherEnv(gym.Env):
         reward_in_goal: float = REWARD_IN_GOAL,
         gravity: float = 9.81,
         joint_damping: float = 20.0,
+        joint_armature: float = JOINT_ARMATURE,
         frame_skip: int = FRAME_SKIP,
         reset_noise_scale: float = 0.0,
         render_mode: str | None = None,
@@ -307,6 +344,7 @@ class UnityReacherEnv(gym.Env):
         self.reward_in_goal = check_number("reward_in_goal", reward_in_goal)
         self.gravity = check_number("gravity", gravity, low=0.0)
         self.joint_damping = check_number("joint_damping", joint_damping, low=0.0)
+        self.joint_armature = check_number("joint_armature", joint_armature, low=0.0)
         self.frame_skip = check_int("frame_skip", frame_skip)
         self.reset_noise_scale = check_number("reset_noise_scale", reset_noise_scale, low=0.0)
         self.render_mode = check_render_mode(render_mode)
@@ -319,6 +357,7 @@ class UnityReacherEnv(gym.Env):
             width=self.width,
             height=self.height,
             damping=self.joint_damping,
+            armature=self.joint_armature,
             gear=TORQUE_SCALE,
             # A hand of radius 0 still gets a small ball to be seen.
             hand_size=max(self.hand_radius, 0.3),
