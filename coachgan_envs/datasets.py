@@ -1,7 +1,9 @@
-"""Datasets of CoachGAN intermediate state variables (ISV) recorded from Tennis2D episodes.
+"""Datasets of CoachGAN intermediate state variables (ISV) recorded from episodes.
 
 One row describes one finished episode: the conditions it started from and the intermediate
-state variables of its first bat contact, the quantities a CoachGAN coach learns to propose.
+state variables of its key event, the quantities a CoachGAN coach learns to propose. Two
+schemas: :class:`ISVDataset` for Tennis2D (the event is the first bat contact) and
+:class:`GoalISVDataset` for the planar reachers (the event is reaching the goal).
 
 Schema ``coachgan.isv``, version 1 (``n`` rows, ``k`` arm joints, SI units):
 
@@ -20,16 +22,40 @@ field                      shape         dtype    meaning
 =========================  ============  =======  ==================================================
 
 Rows without a bat contact (or without a wall impact) hold NaN in the fields that describe it.
+
+Schema ``coachgan.goal_isv``, version 1, one row per episode of a planar reacher
+(:class:`~coachgan_envs.reacher.planar.PlanarReacherEnv`), the fields named as its ``info``
+entries:
+
+=========================  ============  =======  ==================================================
+field                      shape         dtype    meaning
+=========================  ============  =======  ==================================================
+``condition``              ``(n, 2)``    float64  goal (target) position x, y [m]; finite
+``fingertip_at_goal``      ``(n, 2)``    float64  fingertip after the first step within the goal
+                                                  radius [m]
+``goal_joint_angles``      ``(n, k)``    float64  joint angles after that step [rad]
+``goal_step``              ``(n,)``      int64    that step (1 = the first after reset), ``-1`` if
+                                                  the goal was never reached
+``goal_reached``           ``(n,)``      bool     some step ended within the goal radius
+``final_fingertip``        ``(n, 2)``    float64  fingertip after the last step [m]; finite
+``final_joint_angles``     ``(n, k)``    float64  joint angles after the last step [rad]; finite
+=========================  ============  =======  ==================================================
+
+Rows whose goal was never reached hold NaN in ``fingertip_at_goal`` and ``goal_joint_angles``.
+Its metadata must also hold ``"distance_threshold"``, the goal radius [m] > 0. Either fingertip
+can be a teacher's ISV: the first within the radius marks the event of reaching (it lies
+towards the rim of the goal disc, where the arm came in), the last is where the reach settled.
+
 Besides the arrays a dataset carries JSON ``metadata``, which must hold ``"arm"``, the arm
 description dict (``ArmSpec.to_dict()``), and may hold anything else JSON can represent, e.g.
 ``"env_id"`` and ``"env_kwargs"``.
 
 On disk a dataset is one ``.npz`` archive holding one ``.npy`` member per array field plus
 ``__meta__``, a 0-d unicode array with the JSON document
-``{"schema": "coachgan.isv", "version": 1, "metadata": {...}, "fields": [...]}``. Nothing in
-the file is pickled, so loading never executes code from it. A change of the layout bumps
-:data:`SCHEMA_VERSION`; :meth:`ISVDataset.load` refuses versions it does not know rather than
-guess.
+``{"schema": "coachgan.isv", "version": 1, "metadata": {...}, "fields": [...]}`` (with the
+schema's name and version). Nothing in the file is pickled, so loading never executes code from
+it. A change of the layout bumps the schema's version (:data:`SCHEMA_VERSION`,
+:data:`GOAL_SCHEMA_VERSION`); ``load`` refuses versions it does not know rather than guess.
 """
 
 from __future__ import annotations
@@ -41,7 +67,7 @@ import zipfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
@@ -51,6 +77,10 @@ SCHEMA = "coachgan.isv"
 SCHEMA_VERSION = 1
 #: Versions :meth:`ISVDataset.load` can read.
 SUPPORTED_VERSIONS = (1,)
+GOAL_SCHEMA = "coachgan.goal_isv"
+GOAL_SCHEMA_VERSION = 1
+#: Versions :meth:`GoalISVDataset.load` can read.
+GOAL_SUPPORTED_VERSIONS = (1,)
 
 _META_KEY = "__meta__"
 #: What numpy and zipfile raise on a damaged archive (BadZipFile for a broken zip directory or
@@ -101,7 +131,7 @@ def _as_bool(name: str, value: Any, n: int) -> np.ndarray:
     return _frozen(arr, np.bool_)
 
 
-def _as_step(name: str, value: Any, n: int) -> np.ndarray:
+def _as_step(name: str, value: Any, n: int, none: str = "no contact") -> np.ndarray:
     arr = _numeric(name, value, "iuf")
     _check_shape(name, arr, n, (n,), "(n,)")
     if arr.dtype.kind == "f":
@@ -111,7 +141,7 @@ def _as_step(name: str, value: Any, n: int) -> np.ndarray:
     bad = arr < -1
     if bad.any():
         raise ISVDatasetError(
-            f"{name} must be >= -1 (-1 meaning no contact); rows {_first_rows(bad)} are below"
+            f"{name} must be >= -1 (-1 meaning {none}); rows {_first_rows(bad)} are below"
         )
     return _frozen(arr, np.int64)
 
@@ -174,9 +204,303 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
         raise ISVDatasetError(f"{path} is not a readable ISV dataset file: {exc}") from exc
 
 
+T = TypeVar("T", bound="_ISVTable")
+
+
+class _ISVTable:
+    """What the dataset classes share: construction from rows, selection, splitting,
+    concatenation, comparison and the atomic, pickle-free ``.npz`` file.
+
+    A subclass is a frozen dataclass of the array :attr:`fields` and ``metadata`` whose
+    ``__post_init__`` validates and freezes them; it names its :attr:`schema` and the field
+    holding the arm's joint angles, and gives the shape of one row of every field.
+    """
+
+    #: The array fields, in schema order.
+    fields: ClassVar[tuple[str, ...]]
+    #: Schema name and version written to files, and the versions :meth:`load` reads.
+    schema: ClassVar[str]
+    schema_version: ClassVar[int]
+    supported_versions: ClassVar[tuple[int, ...]]
+    #: The field of joint angles, ``(n, n_joints)``.
+    _joint_angles_field: ClassVar[str]
+    metadata: dict[str, Any]
+
+    @classmethod
+    def _row_shapes(cls, n_joints: int) -> dict[str, tuple[int, ...]]:
+        """The shape of one row of every field, for an arm of ``n_joints`` joints."""
+        raise NotImplementedError
+
+    # --- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_rows(
+        cls: type[T], rows: Sequence[Mapping[str, Any]], metadata: dict[str, Any], n_joints: int
+    ) -> T:
+        """Build a dataset from one mapping per episode.
+
+        Args:
+            rows: Mappings whose keys are exactly :attr:`fields`, holding one row each (the
+                field's schema shape without the leading ``n``).
+            metadata: JSON-serialisable dict holding at least ``"arm"``.
+            n_joints: Joint count of the arm; fixes the width of the joint angles even when
+                ``rows`` is empty.
+
+        Raises:
+            ISVDatasetError: on a missing or unexpected key, a wrongly shaped value, or any
+                other schema violation.
+        """
+        n_joints = _positive_int("n_joints", n_joints)
+        row_shapes = cls._row_shapes(n_joints)
+        columns: dict[str, list[np.ndarray]] = {name: [] for name in cls.fields}
+        for i, row in enumerate(rows):
+            if not isinstance(row, Mapping):
+                raise ISVDatasetError(f"row {i} must be a mapping, got {type(row).__name__}")
+            missing = [name for name in cls.fields if name not in row]
+            extra = sorted(str(key) for key in row if key not in row_shapes)
+            if missing or extra:
+                raise ISVDatasetError(
+                    f"row {i} has missing keys {missing} and unexpected keys {extra}; "
+                    f"expected exactly {list(cls.fields)}"
+                )
+            for name, shape in row_shapes.items():
+                value = _numeric(f"row {i} {name}", row[name], "biuf")
+                if value.shape != shape:
+                    raise ISVDatasetError(
+                        f"row {i} {name} must have shape {shape}, got {value.shape}"
+                    )
+                columns[name].append(value)
+        if not columns[cls.fields[0]]:
+            return cls.empty(n_joints, metadata)
+        return cls(**{name: np.stack(col) for name, col in columns.items()}, metadata=metadata)
+
+    @classmethod
+    def empty(cls: type[T], n_joints: int, metadata: dict[str, Any]) -> T:
+        """A dataset with no rows for an arm with ``n_joints`` joints."""
+        shapes = cls._row_shapes(_positive_int("n_joints", n_joints))
+        # Validation gives every field its schema dtype.
+        return cls(
+            **{name: np.empty((0, *shape)) for name, shape in shapes.items()}, metadata=metadata
+        )
+
+    @classmethod
+    def concatenate(cls: type[T], datasets: Iterable[T]) -> T:
+        """Stack the rows of ``datasets`` in order; the result keeps the first one's metadata.
+
+        Raises:
+            ISVDatasetError: if ``datasets`` is empty or they differ in ``n_joints`` or in
+                ``metadata["arm"]``.
+        """
+        datasets = list(datasets)
+        if not datasets:
+            raise ISVDatasetError("concatenate needs at least one dataset")
+        first = datasets[0]
+        for i, ds in enumerate(datasets[1:], start=1):
+            if ds.n_joints != first.n_joints:
+                raise ISVDatasetError(
+                    f"dataset {i} has n_joints={ds.n_joints}, dataset 0 has {first.n_joints}"
+                )
+            if ds.arm != first.arm:
+                raise ISVDatasetError(f'dataset {i} has a different metadata["arm"] than dataset 0')
+        return cls(
+            **{name: np.concatenate([getattr(ds, name) for ds in datasets]) for name in cls.fields},
+            metadata=first.metadata,
+        )
+
+    # --- properties -----------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return getattr(self, self.fields[0]).shape[0]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n={len(self)}, n_joints={self.n_joints})"
+
+    @property
+    def n_joints(self) -> int:
+        """Number of arm joints (columns of the joint angles)."""
+        return getattr(self, self._joint_angles_field).shape[1]
+
+    @property
+    def arm(self) -> dict[str, Any]:
+        """The arm description dict, ``metadata["arm"]``."""
+        return self.metadata["arm"]
+
+    # --- selection ------------------------------------------------------------------------
+
+    def _take(self: T, index: slice | np.ndarray) -> T:
+        return type(self)(
+            **{name: getattr(self, name)[index] for name in self.fields}, metadata=self.metadata
+        )
+
+    def __getitem__(self: T, key: slice | Sequence[int] | np.ndarray) -> T:
+        """Rows selected by a slice, an integer index array or a boolean mask, as a dataset.
+
+        Raises:
+            TypeError: for a scalar index (use ``ds[[i]]`` for a one-row dataset).
+        """
+        if isinstance(key, slice):
+            return self._take(key)
+        index = np.asarray(key)
+        if index.ndim == 0:
+            raise TypeError(
+                f"{type(self).__name__} indices must be slices, integer arrays or boolean masks; "
+                f"use ds[[{key!r}]] for a one-row dataset"
+            )
+        if index.dtype.kind == "b":
+            return self.filter(index)
+        if index.size == 0:  # np.asarray([]) is float64
+            index = index.astype(np.intp)
+        if index.ndim != 1 or index.dtype.kind not in "iu":
+            raise TypeError(
+                f"index arrays must be 1-D integers or booleans, got shape {index.shape} "
+                f"dtype {index.dtype}"
+            )
+        return self._take(index)
+
+    def filter(self: T, mask: Sequence[bool] | np.ndarray) -> T:
+        """Rows where the boolean ``mask`` (length ``n``) is True.
+
+        Raises:
+            ISVDatasetError: if ``mask`` is not a boolean array of shape ``(n,)``.
+        """
+        mask = np.asarray(mask)
+        if mask.dtype.kind != "b" or mask.shape != (len(self),):
+            raise ISVDatasetError(
+                f"mask must be a boolean array of shape ({len(self)},), "
+                f"got dtype {mask.dtype} shape {mask.shape}"
+            )
+        return self._take(mask)
+
+    def split(self: T, val_fraction: float = 0.2, seed: int = 0) -> tuple[T, T]:
+        """Split into disjoint ``(train, val)`` datasets that together hold every row.
+
+        ``val`` gets ``round(n * val_fraction)`` rows drawn by a permutation seeded with
+        ``seed``, clipped so that both parts keep at least one row when ``n >= 2``. Each part
+        keeps the original row order.
+
+        Raises:
+            ValueError: if ``val_fraction`` is not in the open interval (0, 1).
+        """
+        if not 0.0 < val_fraction < 1.0:
+            raise ValueError(f"val_fraction must be in (0, 1), got {val_fraction!r}")
+        n = len(self)
+        n_val = min(max(round(n * val_fraction), 1), n - 1) if n >= 2 else 0
+        perm = np.random.default_rng(seed).permutation(n)
+        return self._take(np.sort(perm[n_val:])), self._take(np.sort(perm[:n_val]))
+
+    # --- comparison -----------------------------------------------------------------------
+
+    def equals(self, other: object) -> bool:
+        """Whether ``other`` is a dataset with identical arrays (NaN equal to NaN) and metadata."""
+        if not isinstance(other, type(self)) or self.metadata != other.metadata:
+            return False
+        for name in self.fields:
+            a, b = getattr(self, name), getattr(other, name)
+            if a.dtype != b.dtype or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+                return False
+        return True
+
+    # --- files ----------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the dataset atomically to one ``.npz`` file.
+
+        The file is written to a temporary file in the target directory, synced and then
+        renamed over ``path``, so readers see either the old file or the complete new one.
+
+        Args:
+            path: Target file. ``.npz`` is appended when the name does not end in it; parent
+                directories are created.
+
+        Returns:
+            The path actually written.
+        """
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "schema": self.schema,
+            "version": self.schema_version,
+            "metadata": self.metadata,
+            "fields": list(self.fields),
+        }
+        arrays = {name: getattr(self, name) for name in self.fields}
+        arrays[_META_KEY] = np.array(json.dumps(meta))
+        # The ".npz" suffix stops np.savez from appending one should it get a name, and the
+        # leading dot keeps the half-written file out of glob("*.npz").
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp.npz")
+        try:
+            os.chmod(tmp, 0o644)  # mkstemp makes files private; a dataset is shared data
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls: type[T], path: str | os.PathLike[str]) -> T:
+        """Read a dataset written by :meth:`save`, checking its schema and every array.
+
+        Raises:
+            FileNotFoundError: if ``path`` does not exist.
+            ISVDatasetError: if the file is damaged, is no dataset of this schema, has an
+                unsupported schema version, lacks or has extra fields, or holds invalid data.
+        """
+        path = Path(path)
+        contents = _read_npz(path)
+        meta_arr = contents.pop(_META_KEY, None)
+        if meta_arr is None:
+            raise ISVDatasetError(f"{path} has no {_META_KEY} entry, so it is no ISV dataset")
+        if meta_arr.ndim != 0 or meta_arr.dtype.kind != "U":
+            raise ISVDatasetError(
+                f"{path}: {_META_KEY} must be a 0-d unicode string, got dtype {meta_arr.dtype} "
+                f"shape {meta_arr.shape}"
+            )
+        try:
+            meta = json.loads(meta_arr.item())
+        except ValueError as exc:
+            raise ISVDatasetError(f"{path}: {_META_KEY} is not valid JSON: {exc}") from exc
+        if not isinstance(meta, dict):
+            raise ISVDatasetError(f"{path}: {_META_KEY} must be a JSON object")
+        if meta.get("schema") != cls.schema:
+            raise ISVDatasetError(
+                f"{path} has schema {meta.get('schema')!r}, expected {cls.schema!r}"
+            )
+        version = meta.get("version")
+        if type(version) is not int or version not in cls.supported_versions:
+            raise ISVDatasetError(
+                f"{path} has schema version {version!r}; supported versions: "
+                f"{', '.join(map(str, cls.supported_versions))}"
+            )
+        missing = [name for name in cls.fields if name not in contents]
+        extra = sorted(name for name in contents if name not in cls.fields)
+        if missing or extra:
+            raise ISVDatasetError(
+                f"{path} has missing fields {missing} and unexpected fields {extra}; "
+                f"expected exactly {list(cls.fields)}"
+            )
+        if meta.get("fields") != list(cls.fields):
+            raise ISVDatasetError(
+                f"{path}: {_META_KEY} lists fields {meta.get('fields')!r}, "
+                f"expected {list(cls.fields)}"
+            )
+        if "metadata" not in meta:
+            raise ISVDatasetError(f"{path}: {_META_KEY} has no metadata")
+        try:
+            return cls(**contents, metadata=meta["metadata"])
+        except ISVDatasetError as exc:
+            raise ISVDatasetError(f"{path}: {exc}") from exc
+
+
 @dataclass(frozen=True, eq=False, repr=False)
-class ISVDataset:
-    """An immutable, validated table of ISV rows (see the module docstring for the schema).
+class ISVDataset(_ISVTable):
+    """An immutable, validated table of Tennis2D ISV rows (schema ``coachgan.isv``, see the
+    module docstring).
 
     Arrays are converted to the schema dtypes and stored as read-only copies. ``metadata`` is
     stored as its JSON round trip (tuples become lists, keys become strings).
@@ -195,7 +519,6 @@ class ISVDataset:
     success: np.ndarray
     metadata: dict[str, Any]
 
-    #: The array fields, in schema order.
     fields: ClassVar[tuple[str, ...]] = (
         "condition",
         "bat_position",
@@ -206,6 +529,10 @@ class ISVDataset:
         "intercepted",
         "success",
     )
+    schema: ClassVar[str] = SCHEMA
+    schema_version: ClassVar[int] = SCHEMA_VERSION
+    supported_versions: ClassVar[tuple[int, ...]] = SUPPORTED_VERSIONS
+    _joint_angles_field: ClassVar[str] = "contact_joint_angles"
 
     def __post_init__(self) -> None:
         condition = _numeric("condition", self.condition, "iuf")
@@ -251,29 +578,9 @@ class ISVDataset:
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "metadata", metadata)
 
-    # --- construction ---------------------------------------------------------------------
-
     @classmethod
-    def from_rows(
-        cls, rows: Sequence[Mapping[str, Any]], metadata: dict[str, Any], n_joints: int
-    ) -> ISVDataset:
-        """Build a dataset from one mapping per episode.
-
-        Args:
-            rows: Mappings whose keys are exactly :attr:`fields`, holding one row each:
-                ``condition`` (5,), ``bat_position`` (2,), ``rebound_velocity`` (2,),
-                ``wall_impact_height`` scalar, ``contact_joint_angles`` (n_joints,),
-                ``contact_step`` int, ``intercepted`` bool, ``success`` bool.
-            metadata: JSON-serialisable dict holding at least ``"arm"``.
-            n_joints: Joint count of the arm; fixes the width of ``contact_joint_angles``
-                even when ``rows`` is empty.
-
-        Raises:
-            ISVDatasetError: on a missing or unexpected key, a wrongly shaped value, or any
-                other schema violation.
-        """
-        n_joints = _positive_int("n_joints", n_joints)
-        row_shapes = {
+    def _row_shapes(cls, n_joints: int) -> dict[str, tuple[int, ...]]:
+        return {
             "condition": (len(CONDITION_NAMES),),
             "bat_position": (2,),
             "rebound_velocity": (2,),
@@ -283,131 +590,8 @@ class ISVDataset:
             "intercepted": (),
             "success": (),
         }
-        columns: dict[str, list[np.ndarray]] = {name: [] for name in cls.fields}
-        for i, row in enumerate(rows):
-            if not isinstance(row, Mapping):
-                raise ISVDatasetError(f"row {i} must be a mapping, got {type(row).__name__}")
-            missing = [name for name in cls.fields if name not in row]
-            extra = sorted(str(key) for key in row if key not in row_shapes)
-            if missing or extra:
-                raise ISVDatasetError(
-                    f"row {i} has missing keys {missing} and unexpected keys {extra}; "
-                    f"expected exactly {list(cls.fields)}"
-                )
-            for name, shape in row_shapes.items():
-                value = _numeric(f"row {i} {name}", row[name], "biuf")
-                if value.shape != shape:
-                    raise ISVDatasetError(
-                        f"row {i} {name} must have shape {shape}, got {value.shape}"
-                    )
-                columns[name].append(value)
-        if not columns["condition"]:
-            return cls.empty(n_joints, metadata)
-        return cls(**{name: np.stack(col) for name, col in columns.items()}, metadata=metadata)
 
-    @classmethod
-    def empty(cls, n_joints: int, metadata: dict[str, Any]) -> ISVDataset:
-        """A dataset with no rows for an arm with ``n_joints`` joints."""
-        n_joints = _positive_int("n_joints", n_joints)
-        return cls(
-            condition=np.empty((0, len(CONDITION_NAMES))),
-            bat_position=np.empty((0, 2)),
-            rebound_velocity=np.empty((0, 2)),
-            wall_impact_height=np.empty(0),
-            contact_joint_angles=np.empty((0, n_joints)),
-            contact_step=np.empty(0, dtype=np.int64),
-            intercepted=np.empty(0, dtype=bool),
-            success=np.empty(0, dtype=bool),
-            metadata=metadata,
-        )
-
-    @classmethod
-    def concatenate(cls, datasets: Iterable[ISVDataset]) -> ISVDataset:
-        """Stack the rows of ``datasets`` in order; the result keeps the first one's metadata.
-
-        Raises:
-            ISVDatasetError: if ``datasets`` is empty or they differ in ``n_joints`` or in
-                ``metadata["arm"]``.
-        """
-        datasets = list(datasets)
-        if not datasets:
-            raise ISVDatasetError("concatenate needs at least one dataset")
-        first = datasets[0]
-        for i, ds in enumerate(datasets[1:], start=1):
-            if ds.n_joints != first.n_joints:
-                raise ISVDatasetError(
-                    f"dataset {i} has n_joints={ds.n_joints}, dataset 0 has {first.n_joints}"
-                )
-            if ds.arm != first.arm:
-                raise ISVDatasetError(f'dataset {i} has a different metadata["arm"] than dataset 0')
-        return cls(
-            **{name: np.concatenate([getattr(ds, name) for ds in datasets]) for name in cls.fields},
-            metadata=first.metadata,
-        )
-
-    # --- properties -----------------------------------------------------------------------
-
-    def __len__(self) -> int:
-        return self.condition.shape[0]
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(n={len(self)}, n_joints={self.n_joints})"
-
-    @property
-    def n_joints(self) -> int:
-        """Number of arm joints (columns of ``contact_joint_angles``)."""
-        return self.contact_joint_angles.shape[1]
-
-    @property
-    def arm(self) -> dict[str, Any]:
-        """The arm description dict, ``metadata["arm"]``."""
-        return self.metadata["arm"]
-
-    # --- selection ------------------------------------------------------------------------
-
-    def _take(self, index: slice | np.ndarray) -> ISVDataset:
-        return type(self)(
-            **{name: getattr(self, name)[index] for name in self.fields}, metadata=self.metadata
-        )
-
-    def __getitem__(self, key: slice | Sequence[int] | np.ndarray) -> ISVDataset:
-        """Rows selected by a slice, an integer index array or a boolean mask, as a dataset.
-
-        Raises:
-            TypeError: for a scalar index (use ``ds[[i]]`` for a one-row dataset).
-        """
-        if isinstance(key, slice):
-            return self._take(key)
-        index = np.asarray(key)
-        if index.ndim == 0:
-            raise TypeError(
-                f"{type(self).__name__} indices must be slices, integer arrays or boolean masks; "
-                f"use ds[[{key!r}]] for a one-row dataset"
-            )
-        if index.dtype.kind == "b":
-            return self.filter(index)
-        if index.size == 0:  # np.asarray([]) is float64
-            index = index.astype(np.intp)
-        if index.ndim != 1 or index.dtype.kind not in "iu":
-            raise TypeError(
-                f"index arrays must be 1-D integers or booleans, got shape {index.shape} "
-                f"dtype {index.dtype}"
-            )
-        return self._take(index)
-
-    def filter(self, mask: Sequence[bool] | np.ndarray) -> ISVDataset:
-        """Rows where the boolean ``mask`` (length ``n``) is True.
-
-        Raises:
-            ISVDatasetError: if ``mask`` is not a boolean array of shape ``(n,)``.
-        """
-        mask = np.asarray(mask)
-        if mask.dtype.kind != "b" or mask.shape != (len(self),):
-            raise ISVDatasetError(
-                f"mask must be a boolean array of shape ({len(self)},), "
-                f"got dtype {mask.dtype} shape {mask.shape}"
-            )
-        return self._take(mask)
+    # --- selection and statistics ---------------------------------------------------------
 
     def successful(self) -> ISVDataset:
         """Rows whose episode succeeded."""
@@ -416,35 +600,6 @@ class ISVDataset:
     def intercepted_only(self) -> ISVDataset:
         """Rows whose ball was intercepted by the bat."""
         return self._take(self.intercepted)
-
-    def split(self, val_fraction: float = 0.2, seed: int = 0) -> tuple[ISVDataset, ISVDataset]:
-        """Split into disjoint ``(train, val)`` datasets that together hold every row.
-
-        ``val`` gets ``round(n * val_fraction)`` rows drawn by a permutation seeded with
-        ``seed``, clipped so that both parts keep at least one row when ``n >= 2``. Each part
-        keeps the original row order.
-
-        Raises:
-            ValueError: if ``val_fraction`` is not in the open interval (0, 1).
-        """
-        if not 0.0 < val_fraction < 1.0:
-            raise ValueError(f"val_fraction must be in (0, 1), got {val_fraction!r}")
-        n = len(self)
-        n_val = min(max(round(n * val_fraction), 1), n - 1) if n >= 2 else 0
-        perm = np.random.default_rng(seed).permutation(n)
-        return self._take(np.sort(perm[n_val:])), self._take(np.sort(perm[:n_val]))
-
-    # --- comparison and statistics --------------------------------------------------------
-
-    def equals(self, other: object) -> bool:
-        """Whether ``other`` is a dataset with identical arrays (NaN equal to NaN) and metadata."""
-        if not isinstance(other, ISVDataset) or self.metadata != other.metadata:
-            return False
-        for name in self.fields:
-            a, b = getattr(self, name), getattr(other, name)
-            if a.dtype != b.dtype or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
-                return False
-        return True
 
     def summary(self) -> dict[str, float | int]:
         """Headline numbers of the dataset.
@@ -471,96 +626,154 @@ class ISVDataset:
             "mean_abs_height_error": height_error,
         }
 
-    # --- files ----------------------------------------------------------------------------
 
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the dataset atomically to one ``.npz`` file.
+@dataclass(frozen=True, eq=False, repr=False)
+class GoalISVDataset(_ISVTable):
+    """An immutable, validated table of goal-reaching episodes (schema ``coachgan.goal_isv``,
+    see the module docstring): the goal, whether and when the fingertip first came within
+    ``metadata["distance_threshold"]`` of it, the fingertip position and joint angles after
+    that step, and where the fingertip and joints ended the episode.
 
-        The file is written to a temporary file in the target directory, synced and then
-        renamed over ``path``, so readers see either the old file or the complete new one.
+    Arrays are converted to the schema dtypes and stored as read-only copies. ``metadata`` is
+    stored as its JSON round trip.
 
-        Args:
-            path: Target file. ``.npz`` is appended when the name does not end in it; parent
-                directories are created.
+    Raises:
+        ISVDatasetError: if any field breaks the schema, or a row's ``goal_reached``,
+            ``goal_step`` and ISV disagree (reached rows need a step >= 1 and a finite ISV,
+            other rows a step of -1).
+    """
 
-        Returns:
-            The path actually written.
-        """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        meta = {
-            "schema": SCHEMA,
-            "version": SCHEMA_VERSION,
-            "metadata": self.metadata,
-            "fields": list(self.fields),
-        }
-        arrays = {name: getattr(self, name) for name in self.fields}
-        arrays[_META_KEY] = np.array(json.dumps(meta))
-        # The ".npz" suffix stops np.savez from appending one should it get a name, and the
-        # leading dot keeps the half-written file out of glob("*.npz").
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp.npz")
-        try:
-            os.chmod(tmp, 0o644)  # mkstemp makes files private; a dataset is shared data
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+    condition: np.ndarray
+    fingertip_at_goal: np.ndarray
+    goal_joint_angles: np.ndarray
+    goal_step: np.ndarray
+    goal_reached: np.ndarray
+    final_fingertip: np.ndarray
+    final_joint_angles: np.ndarray
+    metadata: dict[str, Any]
+
+    fields: ClassVar[tuple[str, ...]] = (
+        "condition",
+        "fingertip_at_goal",
+        "goal_joint_angles",
+        "goal_step",
+        "goal_reached",
+        "final_fingertip",
+        "final_joint_angles",
+    )
+    schema: ClassVar[str] = GOAL_SCHEMA
+    schema_version: ClassVar[int] = GOAL_SCHEMA_VERSION
+    supported_versions: ClassVar[tuple[int, ...]] = GOAL_SUPPORTED_VERSIONS
+    _joint_angles_field: ClassVar[str] = "goal_joint_angles"
+
+    def __post_init__(self) -> None:
+        condition = _numeric("condition", self.condition, "iuf")
+        if condition.ndim != 2 or condition.shape[1] != 2:
+            raise ISVDatasetError(
+                f"condition must have shape (n, 2) (goal x, y), got {condition.shape}"
+            )
+        n = condition.shape[0]
+        angles = _numeric("goal_joint_angles", self.goal_joint_angles, "iuf")
+        if angles.ndim != 2 or angles.shape[0] != n or angles.shape[1] < 1:
+            raise ISVDatasetError(
+                f"goal_joint_angles must have shape (n, k) with n={n} rows and k >= 1 joints, "
+                f"got {angles.shape}"
+            )
+        k = angles.shape[1]
+        arrays = {"condition": _frozen(condition, np.float64)}
+        for name, shape, text in (
+            ("fingertip_at_goal", (n, 2), "(n, 2)"),
+            ("goal_joint_angles", (n, k), "(n, k)"),
+            ("final_fingertip", (n, 2), "(n, 2)"),
+            ("final_joint_angles", (n, k), f"(n, k) with k={k}"),
+        ):
+            arr = _numeric(name, getattr(self, name), "iuf")
+            _check_shape(name, arr, n, shape, text)
+            arrays[name] = _frozen(arr, np.float64)
+        arrays["goal_step"] = _as_step("goal_step", self.goal_step, n, none="never reached")
+        arrays["goal_reached"] = _as_bool("goal_reached", self.goal_reached, n)
+        for name in ("condition", "final_fingertip", "final_joint_angles"):
+            bad = ~np.isfinite(arrays[name]).all(axis=1)
+            if bad.any():
+                raise ISVDatasetError(f"{name} must be finite; rows {_first_rows(bad)} are not")
+        reached = arrays["goal_reached"]
+        bad = reached != (arrays["goal_step"] >= 1)
+        if bad.any():
+            raise ISVDatasetError(
+                "goal_step must be >= 1 where goal_reached and -1 elsewhere; rows "
+                f"{_first_rows(bad)} disagree"
+            )
+        isv = np.concatenate([arrays["fingertip_at_goal"], arrays["goal_joint_angles"]], axis=1)
+        bad = reached & ~np.isfinite(isv).all(axis=1)
+        if bad.any():
+            raise ISVDatasetError(
+                "fingertip_at_goal and goal_joint_angles must be finite where goal_reached; "
+                f"rows {_first_rows(bad)} are not"
+            )
+
+        metadata = _normalised_metadata(self.metadata, angles.shape[1])
+        threshold = metadata.get("distance_threshold")
+        if isinstance(threshold, bool) or not isinstance(threshold, int | float) or threshold <= 0:
+            raise ISVDatasetError(
+                'metadata must contain "distance_threshold", the goal radius in metres (> 0), '
+                f"got {threshold!r}"
+            )
+        for name, arr in arrays.items():
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "metadata", metadata)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> ISVDataset:
-        """Read a dataset written by :meth:`save`, checking its schema and every array.
+    def _row_shapes(cls, n_joints: int) -> dict[str, tuple[int, ...]]:
+        return {
+            "condition": (2,),
+            "fingertip_at_goal": (2,),
+            "goal_joint_angles": (n_joints,),
+            "goal_step": (),
+            "goal_reached": (),
+            "final_fingertip": (2,),
+            "final_joint_angles": (n_joints,),
+        }
 
-        Raises:
-            FileNotFoundError: if ``path`` does not exist.
-            ISVDatasetError: if the file is damaged, is no ISV dataset, has an unsupported
-                schema version, lacks or has extra fields, or holds invalid data.
+    @property
+    def distance_threshold(self) -> float:
+        """The goal radius in metres, ``metadata["distance_threshold"]``."""
+        return float(self.metadata["distance_threshold"])
+
+    @property
+    def final_distance(self) -> np.ndarray:
+        """``(n,)`` distance in metres from the final fingertip to the goal."""
+        return np.linalg.norm(self.final_fingertip - self.condition, axis=1)
+
+    @property
+    def final_success(self) -> np.ndarray:
+        """``(n,)`` whether the episode ended with the fingertip within the goal radius."""
+        return self.final_distance <= self.distance_threshold
+
+    def reached_only(self) -> GoalISVDataset:
+        """Rows whose goal was reached at some step."""
+        return self._take(self.goal_reached)
+
+    def ended_at_goal(self) -> GoalISVDataset:
+        """Rows whose episode ended with the fingertip within the goal radius."""
+        return self._take(self.final_success)
+
+    def summary(self) -> dict[str, float | int]:
+        """Headline numbers of the dataset.
+
+        Returns:
+            ``n`` rows, ``n_reached``, ``reach_rate`` (goal reached at some step),
+            ``final_success_rate`` (within the radius after the last step) and
+            ``mean_goal_step`` over the reached rows (NaN when there are none, the rates NaN
+            when the dataset is empty).
         """
-        path = Path(path)
-        contents = _read_npz(path)
-        meta_arr = contents.pop(_META_KEY, None)
-        if meta_arr is None:
-            raise ISVDatasetError(f"{path} has no {_META_KEY} entry, so it is no ISV dataset")
-        if meta_arr.ndim != 0 or meta_arr.dtype.kind != "U":
-            raise ISVDatasetError(
-                f"{path}: {_META_KEY} must be a 0-d unicode string, got dtype {meta_arr.dtype} "
-                f"shape {meta_arr.shape}"
-            )
-        try:
-            meta = json.loads(meta_arr.item())
-        except ValueError as exc:
-            raise ISVDatasetError(f"{path}: {_META_KEY} is not valid JSON: {exc}") from exc
-        if not isinstance(meta, dict):
-            raise ISVDatasetError(f"{path}: {_META_KEY} must be a JSON object")
-        if meta.get("schema") != SCHEMA:
-            raise ISVDatasetError(f"{path} has schema {meta.get('schema')!r}, expected {SCHEMA!r}")
-        version = meta.get("version")
-        if type(version) is not int or version not in SUPPORTED_VERSIONS:
-            raise ISVDatasetError(
-                f"{path} has schema version {version!r}; supported versions: "
-                f"{', '.join(map(str, SUPPORTED_VERSIONS))}"
-            )
-        missing = [name for name in cls.fields if name not in contents]
-        extra = sorted(name for name in contents if name not in cls.fields)
-        if missing or extra:
-            raise ISVDatasetError(
-                f"{path} has missing fields {missing} and unexpected fields {extra}; "
-                f"expected exactly {list(cls.fields)}"
-            )
-        if meta.get("fields") != list(cls.fields):
-            raise ISVDatasetError(
-                f"{path}: {_META_KEY} lists fields {meta.get('fields')!r}, "
-                f"expected {list(cls.fields)}"
-            )
-        if "metadata" not in meta:
-            raise ISVDatasetError(f"{path}: {_META_KEY} has no metadata")
-        try:
-            return cls(**contents, metadata=meta["metadata"])
-        except ISVDatasetError as exc:
-            raise ISVDatasetError(f"{path}: {exc}") from exc
+        n, n_reached = len(self), int(self.goal_reached.sum())
+        final = int(self.final_success.sum())
+        return {
+            "n": n,
+            "n_reached": n_reached,
+            "reach_rate": n_reached / n if n else float("nan"),
+            "final_success_rate": final / n if n else float("nan"),
+            "mean_goal_step": float(self.goal_step[self.goal_reached].mean())
+            if n_reached
+            else float("nan"),
+        }

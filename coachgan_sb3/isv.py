@@ -2,8 +2,8 @@
 
 The three configurations of the CoachGAN paper, section 4.2:
 
-1. :class:`AnalyticFK` (actual kinematics): the bat position from the arm's own forward
-   kinematics, no trainable parameters.
+1. :class:`AnalyticFK` (actual kinematics): the bat position (or another point of the arm, e.g.
+   a reacher's fingertip) from the arm's own forward kinematics, no trainable parameters.
 2. :class:`LearnedFK` (approximated kinematics): an MLP fitted to the arm's forward kinematics on
    random poses, without any task interaction.
 3. :class:`ReboundPredictor` (ball rebound speed): the ball's velocity just after contact from
@@ -29,33 +29,50 @@ from coachgan_envs.tennis.interception import ball_paths
 from coachgan_sb3.gan import Standardizer, as_float_tensor, mlp
 from coachgan_sb3.serialization import build_module, module_spec
 
+#: Points of the arm :class:`AnalyticFK` can return, named as in
+#: :class:`~coachgan_envs.arm.ArmKinematics`.
+FK_POINTS = ("bat_center", "bat_tip", "effector")
+
 
 class AnalyticFK(nn.Module):
-    """Bat centre of ``arm`` for joint angles ``q``: :meth:`ArmSpec.forward_kinematics` in torch.
+    """A point of ``arm`` for joint angles ``q``: :meth:`ArmSpec.forward_kinematics` in torch.
 
     Reads the link lengths, base and bat length from the same :class:`ArmSpec` as the
     simulator, and is held against it by the tests.
+
+    Args:
+        arm: the arm's geometry.
+        point: which point of :class:`~coachgan_envs.arm.ArmKinematics` to return:
+            ``"bat_center"`` (default, the bat position of Tennis2D's ISV), ``"bat_tip"`` (the
+            free end of the bat: a reacher's fingertip, see
+            :func:`~coachgan_envs.reacher.mjcf.reacher_arm`) or ``"effector"`` (the end of the
+            last link).
     """
 
-    def __init__(self, arm: ArmSpec) -> None:
+    def __init__(self, arm: ArmSpec, point: str = "bat_center") -> None:
         super().__init__()
-        self.arm = arm
+        if point not in FK_POINTS:
+            raise ValueError(f"point must be one of {FK_POINTS}, got {point!r}")
+        self.arm, self.point = arm, point
+        # How far beyond the effector, along the last link, the point lies.
+        self.bat_fraction = {"bat_center": 0.5, "bat_tip": 1.0, "effector": 0.0}[point]
         self.register_buffer("lengths", torch.tensor(arm.link_lengths, dtype=torch.float64))
         self.register_buffer("base", torch.tensor(arm.base, dtype=torch.float64))
 
     def get_config(self) -> dict[str, Any]:
-        return {"arm": self.arm.to_dict()}
+        return {"arm": self.arm.to_dict(), "point": self.point}
 
     @classmethod
     def from_config(cls, config: dict[str, Any]) -> AnalyticFK:
-        return cls(ArmSpec.from_dict(config["arm"]))
+        # Configs saved before ``point`` existed meant the bat centre.
+        return cls(ArmSpec.from_dict(config["arm"]), point=config.get("point", "bat_center"))
 
     def forward(self, condition: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
         lengths, base = self.lengths.to(q.dtype), self.base.to(q.dtype)
         angles = torch.cumsum(q, dim=-1)
         units = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1)
         effector = base + (units * lengths[:, None]).sum(dim=-2)
-        return effector + 0.5 * self.arm.bat_length * units[..., -1, :]
+        return effector + self.bat_fraction * self.arm.bat_length * units[..., -1, :]
 
 
 class LearnedFK(nn.Module):

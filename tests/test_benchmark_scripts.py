@@ -47,3 +47,39 @@ def test_coachgan_transfer_smoke(tmp_path):
         "fig11_interception",
     ):
         assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_coachgan_reacher_smoke(tmp_path):
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "coachgan_reacher.py"),
+            "--out",
+            str(tmp_path),
+            "--preset",
+            "smoke",
+            # A barely trained expert ends few episodes at the goal, but passes some.
+            "--isv",
+            "first",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    results = json.loads((tmp_path / "results.json").read_text())
+    for name in (
+        "expert",
+        "untrained_student_3_links",
+        "student_3_links",
+        "untrained_student_4_links",
+        "student_4_links",
+    ):
+        for key in ("success", "train_seconds"):
+            stats = results[name][key]
+            assert set(stats) >= {"mean", "std", "per_seed"} and len(stats["per_seed"]) == 1
+            assert stats["mean"] == stats["per_seed"][0]
+        assert 0.0 <= results[name]["success"]["mean"] <= 1.0
+    assert results["student_3_links"]["train_seconds"]["mean"] > 0
+    assert 0.0 <= results["student_4_links"]["analytic_success"]["mean"] <= 1.0
+    assert results["isv"] == "first" and results["per_seed"][0]["extra"]["isv"]["n"] == 200
+    assert (tmp_path / "coachgan_reacher.png").stat().st_size > 10_000

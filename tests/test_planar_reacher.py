@@ -422,3 +422,51 @@ def test_her_trains_td3_on_the_goal_env():
     assert 0.5 < 1 - is_original.mean() < 1.0
     action = model.predict(env.reset(seed=1)[0], deterministic=True)[0]
     assert action.shape == (3,) and np.all(np.abs(action) <= 1)
+
+
+# --- success and the ISV of reaching -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("env_class", [PlanarReacherEnv, PlanarReacherGoalEnv])
+def test_info_reports_the_first_step_within_the_goal_radius(env_class):
+    env = env_class(n_links=3, control="pose")
+    q = np.array([0.6, -0.9, 1.2])
+    target = env.arm.forward_kinematics(q).bat_tip
+    env.reset(seed=0, options={"target": target})
+    action = env.arm.normalize(q).astype(np.float32)
+    infos = [env.step(action)[-1] for _ in range(50)]
+    first = next(t for t, info in enumerate(infos) if info["is_success"])
+    assert 1 <= first < 40  # the servos bring the fingertip in within the episode
+    for t, info in enumerate(infos):
+        assert info["is_success"] == float(info["distance"] <= 0.02)
+        assert info["goal_reached"] == (t >= first)
+        assert info["goal_step"] == (first + 1 if t >= first else -1)
+        assert ("fingertip_at_goal" in info) == (t >= first)
+    at_goal = infos[first]
+    np.testing.assert_array_equal(infos[-1]["fingertip_at_goal"], at_goal["fingertip_at_goal"])
+    np.testing.assert_array_equal(infos[-1]["goal_joint_angles"], at_goal["goal_joint_angles"])
+    assert np.linalg.norm(at_goal["fingertip_at_goal"] - target) == pytest.approx(
+        at_goal["distance"]
+    )
+    assert infos[-1]["distance"] < 0.002  # held there: the last steps sit on the target
+    # A reset starts the count again; a far target is never reached.
+    env.reset(options={"target": -target, "joint_angles": q})
+    for _ in range(50):
+        info = env.step(action)[-1]
+    assert not info["goal_reached"] and info["goal_step"] == -1
+    assert "fingertip_at_goal" not in info
+
+
+def test_condition_space_and_slice_locate_the_target():
+    env = PlanarReacherEnv(n_links=4, control="pose", target_radius=0.15)
+    assert env.condition_space == gym.spaces.Box(-0.15, 0.15, (2,), np.float64)
+    start, stop = env.condition_slice
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        np.testing.assert_array_equal(obs[start:stop], env.target)
+        assert env.condition_space.contains(obs[start:stop])
+    assert PlanarReacherGoalEnv().condition_slice is None  # no flat observation
+    assert PlanarReacherEnv(distance_threshold=0.05).distance_threshold == 0.05
+    assert PlanarReacherEnv(link_lengths=(0.2, 0.2)).distance_threshold == pytest.approx(0.04)
+    with pytest.raises(ValueError, match="distance_threshold"):
+        PlanarReacherEnv(distance_threshold=-1.0)

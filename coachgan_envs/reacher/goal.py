@@ -8,7 +8,6 @@ import numpy as np
 from gymnasium import spaces, utils
 from gymnasium_robotics.core import GoalEnv
 
-from coachgan_envs.reacher.common import check_number
 from coachgan_envs.reacher.planar import PlanarReacherEnv
 
 _REWARD_TYPES = ("sparse", "dense")
@@ -41,15 +40,18 @@ class PlanarReacherGoalEnv(PlanarReacherEnv, GoalEnv):
     (a goal-only reward is what HER can relabel); ``info["reward_ctrl"]`` still reports it.
 
     ``info`` holds ``is_success`` (1.0 when ``d <= distance_threshold``, else 0.0), ``distance``
-    (``d``) and ``reward_ctrl``. Never terminates; ``PlanarReacherGoal-v0`` is truncated after 50
-    steps.
+    (``d``), ``reward_ctrl`` and the ISV of reaching the goal, as in :class:`PlanarReacherEnv`
+    (``goal_reached``, ``goal_step``, then ``fingertip_at_goal`` and ``goal_joint_angles``).
+    Never terminates; ``PlanarReacherGoal-v0`` is truncated after 50 steps.
+
+    ``condition_space`` bounds the desired goals as in :class:`PlanarReacherEnv`;
+    ``condition_slice`` is ``None``, a ``Dict`` observation having no flat index of its goal.
 
     ## Arguments
 
-    Those of :class:`PlanarReacherEnv`, and:
+    Those of :class:`PlanarReacherEnv` (``distance_threshold``, 0.02 m by default, is also the
+    sparse reward's radius), and:
 
-    - ``distance_threshold`` (``None``): success radius in metres, > 0; ``None`` gives a tenth
-      of the total link length, 0.02 m for the default arm (twice the fingertip's radius).
     - ``reward_type`` (``"sparse"``): ``"sparse"`` or ``"dense"``.
     """
 
@@ -59,18 +61,14 @@ class PlanarReacherGoalEnv(PlanarReacherEnv, GoalEnv):
         reward_type: str = "sparse",
         **kwargs: Any,
     ) -> None:
-        super().__init__(**kwargs)
+        super().__init__(distance_threshold=distance_threshold, **kwargs)
         utils.EzPickle.__init__(
             self, distance_threshold=distance_threshold, reward_type=reward_type, **kwargs
         )
         if reward_type not in _REWARD_TYPES:
             raise ValueError(f"reward_type must be one of {_REWARD_TYPES}, got {reward_type!r}")
-        if distance_threshold is None:
-            distance_threshold = 0.1 * sum(self.arm.link_lengths)
-        self.distance_threshold = check_number(
-            "distance_threshold", distance_threshold, low=0.0, strict=True
-        )
         self.reward_type = reward_type
+        self.condition_slice = None
         n = self.n_links
         high = np.concatenate([np.ones(2 * n), np.full(n, np.inf)])
         goal = spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
@@ -117,11 +115,7 @@ class PlanarReacherGoalEnv(PlanarReacherEnv, GoalEnv):
             reward = -self.reward_dist_weight * d
         if self.render_mode == "human":
             self.render()
-        info = {
-            "is_success": float(d <= self.distance_threshold),
-            "distance": d,
-            "reward_ctrl": reward_ctrl,
-        }
+        info = {"reward_ctrl": reward_ctrl, **self._goal_info(d)}
         return obs, reward, False, False, info
 
     # --- internals ------------------------------------------------------------------------------

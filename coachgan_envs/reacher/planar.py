@@ -102,6 +102,24 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
     radius ``target_radius`` (0.2 m by default, the total link length in general), drawn in
     Reacher-v5's order so that a seed gives the same episode.
 
+    ## Info: success and the ISV of reaching
+
+    Every step's ``info`` holds, besides ``reward_dist`` and ``reward_ctrl``: ``distance``
+    (``||fingertip - target||``, m), ``is_success`` (1.0 when ``distance <=
+    distance_threshold`` after this step, else 0.0), ``goal_reached`` (whether any step of the
+    episode so far ended within ``distance_threshold``) and ``goal_step`` (the first such step,
+    1 for the first step after ``reset``; -1 before). From that step on, the intermediate state
+    variables (ISV) of reaching the goal: ``fingertip_at_goal`` (the fingertip ``(x, y)`` after
+    that step, as the observation reports it) and ``goal_joint_angles`` (the joint angles after
+    it). :class:`~coachgan_envs.wrappers.GoalISVRecorder` turns episodes into datasets of them.
+
+    ## CoachGAN conditions
+
+    ``condition_space`` is the ``Box(-target_radius, target_radius, (2,), float64)`` around the
+    disc the targets are drawn from, and ``condition_slice = (2n, 2n+2)`` where the
+    observation holds the target: with ``arm`` and ``control``, what a
+    :class:`~coachgan_sb3.CoachGANStudent` reads from its env (in pose control).
+
     ## Episode end
 
     Never terminates; the registered ``PlanarReacher-v0`` is truncated after 50 steps (1 s).
@@ -134,6 +152,8 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
       within 0.03 rad of its target after 40 steps (0.8 s), within 0.005 rad after 50.
     - ``reset_noise_scale`` (0.1 rad), ``reset_velocity_noise`` (0.005 rad/s): see above.
     - ``width``, ``height`` (480): size of rendered images.
+    - ``distance_threshold`` (``None``): success radius in metres, > 0; ``None`` gives a tenth
+      of the total link length, 0.02 m for the default links (twice the fingertip's radius).
 
     ``reset(options=...)`` accepts ``"joint_angles"`` (``n_links`` angles), ``"joint_velocities"``
     and ``"target"`` (x, y); each replaces its random draw (the draws still happen, so the rest
@@ -162,6 +182,7 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         reset_velocity_noise: float = 0.005,
         width: int = 480,
         height: int = 480,
+        distance_threshold: float | None = None,
     ) -> None:
         utils.EzPickle.__init__(
             self,
@@ -182,6 +203,7 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
             reset_velocity_noise=reset_velocity_noise,
             width=width,
             height=height,
+            distance_threshold=distance_threshold,
         )
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {CONTROLS}, got {control!r}")
@@ -216,6 +238,11 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
                 f"target_radius must be <= {max_radius:.4g} (the target's range inside the "
                 f"walls for these links), got {self.target_radius!r}"
             )
+        if distance_threshold is None:
+            distance_threshold = 0.1 * sum(self.arm.link_lengths)
+        self.distance_threshold = check_number(
+            "distance_threshold", distance_threshold, low=0.0, strict=True
+        )
 
         # A string, not a temporary file: nothing to clean up, nothing written to disk, and
         # gymnasium's MujocoEnv (which needs a path) is not needed for a loop this small.
@@ -239,6 +266,11 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
         high = np.concatenate([np.ones(2 * n), np.full(n + 4, np.inf)])
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+        r = self.target_radius
+        #: Box around the targets' disc: the condition space of a CoachGAN teacher and student.
+        self.condition_space = spaces.Box(-r, r, shape=(2,), dtype=np.float64)
+        #: ``(start, stop)`` of the target in the observation.
+        self.condition_slice: tuple[int, int] | None = (2 * n, 2 * n + 2)
 
         # Views into MjData, read every step without named look-ups (MjData's arrays never move).
         data = self.data
@@ -253,6 +285,11 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         self._actuator_force = data.actuator_force
         self._obs_size = 3 * n + 4
         self._renderer: Any = None
+        # The episode's steps so far and its ISV of reaching the goal (see _goal_info).
+        self._step_count = 0
+        self._goal_step = -1
+        self._goal_fingertip = np.full(2, np.nan)
+        self._goal_joint_angles = np.full(n, np.nan)
 
     # --- state ----------------------------------------------------------------------------------
 
@@ -337,6 +374,7 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
                 raise ValueError(f"target must lie within +-{limit:.4g} on each axis, got {goal}")
             qpos[n:] = goal
         self.set_state(qpos, qvel)
+        self._step_count, self._goal_step = 0, -1
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), self._reset_info()
@@ -344,10 +382,11 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         reward_ctrl = self._simulate(action)
         obs = self._get_obs()
-        reward_dist = -self.reward_dist_weight * math.hypot(obs[-2], obs[-1])
+        distance = math.hypot(obs[-2], obs[-1])
+        reward_dist = -self.reward_dist_weight * distance
         if self.render_mode == "human":
             self.render()
-        info = {"reward_dist": reward_dist, "reward_ctrl": reward_ctrl}
+        info = {"reward_dist": reward_dist, "reward_ctrl": reward_ctrl, **self._goal_info(distance)}
         return obs, reward_dist + reward_ctrl, False, False, info
 
     def render(self) -> np.ndarray | None:
@@ -404,6 +443,26 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         obs[2 * n + 2 : 3 * n + 2] = self._qvel
         np.subtract(self._tip_xy, self._target_xy, out=obs[3 * n + 2 :])
         return obs
+
+    def _goal_info(self, distance: float) -> dict[str, Any]:
+        """Count the step and return ``info``'s success and ISV entries for a step that ended
+        ``distance`` from the target."""
+        self._step_count += 1
+        success = distance <= self.distance_threshold
+        if success and self._goal_step < 0:
+            self._goal_step = self._step_count
+            self._goal_fingertip = self._tip_xy.copy()
+            self._goal_joint_angles = self._q.copy()
+        info = {
+            "distance": distance,
+            "is_success": float(success),
+            "goal_reached": self._goal_step > 0,
+            "goal_step": self._goal_step,
+        }
+        if self._goal_step > 0:
+            info["fingertip_at_goal"] = self._goal_fingertip.copy()
+            info["goal_joint_angles"] = self._goal_joint_angles.copy()
+        return info
 
     def _reset_info(self) -> dict[str, Any]:
         return {}

@@ -1,5 +1,5 @@
 """Wrappers around the coachgan environments."""
 
-from coachgan_envs.wrappers.isv_recorder import ISVRecorder
+from coachgan_envs.wrappers.isv_recorder import GoalISVRecorder, ISVRecorder
 
-__all__ = ["ISVRecorder"]
+__all__ = ["GoalISVRecorder", "ISVRecorder"]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import torch
@@ -13,23 +13,56 @@ from stable_baselines3.common.type_aliases import Schedule
 
 from coachgan_sb3.gan import mlp
 
+ObsType = TypeVar("ObsType", np.ndarray, torch.Tensor)
+
+
+def _check_condition_slice(
+    condition_slice: Sequence[int] | None, observation_space: spaces.Space, condition_dim: int
+) -> tuple[int, int]:
+    """``condition_slice`` as ``(start, stop)`` within the flat observation; ``None``: its last
+    ``condition_dim`` entries."""
+    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+        raise ValueError(f"the student needs a flat Box observation space, got {observation_space}")
+    obs_dim = observation_space.shape[0]
+    if condition_slice is None:
+        return obs_dim - condition_dim, obs_dim
+    bounds = [int(v) for v in condition_slice]
+    if (
+        len(bounds) != 2
+        or not 0 <= bounds[0] < bounds[1] <= obs_dim
+        or (bounds[1] - bounds[0] != condition_dim)
+    ):
+        raise ValueError(
+            f"condition_slice must be (start, stop) with 0 <= start < stop <= {obs_dim} (the "
+            f"observation size) and stop - start = {condition_dim} (the condition size), got "
+            f"{tuple(condition_slice)}"
+        )
+    return bounds[0], bounds[1]
+
 
 class CoachGANPolicy(BasePolicy):
-    """Student generator ``G_S(c, z)``: a launch condition and Gaussian noise to a pose action.
+    """Student generator ``G_S(c, z)``: a task condition and Gaussian noise to a pose action.
 
-    The condition is read from the last ``len(condition_low)`` entries of the observation (the
-    layout of Tennis2D and of every env this package makes for CoachGAN) and scaled to
-    ``[-1, 1]`` with the env's condition bounds. The output passes through ``tanh``: a pose
-    action in ``[-1, 1]`` (the joint limits), as the env's pose control expects.
+    The condition is the observation's entries ``condition_slice = (start, stop)`` (by default
+    the last ``len(condition_low)`` entries: Tennis2D's launch condition), scaled to ``[-1, 1]``
+    with the env's condition bounds. The output passes through ``tanh``: a pose action in
+    ``[-1, 1]`` (the joint limits), as the env's pose control expects.
 
     Args:
-        observation_space: the env's observation space.
+        observation_space: the env's observation space, a flat ``Box``.
         action_space: the env's pose action space, ``Box(-1, 1, (n_joints,))``.
         lr_schedule: learning rate schedule of the generator's optimiser.
         condition_low, condition_high: bounds of the condition (the env's ``condition_space``).
         net_arch: hidden layer widths (paper: two layers of 128 ReLU units).
         latent_dim: size of the noise ``z`` (paper: 16).
         optimizer_class, optimizer_kwargs: the generator's optimiser.
+        condition_slice: ``(start, stop)`` of the condition in the observation (the env's
+            ``condition_slice``, e.g. PlanarReacher's target), ``stop - start`` equal to
+            ``len(condition_low)``; ``None``: the last entries.
+
+    Raises:
+        ValueError: for a non-flat observation space or a slice that does not fit it or the
+            condition bounds.
     """
 
     def __init__(
@@ -43,6 +76,7 @@ class CoachGANPolicy(BasePolicy):
         latent_dim: int = 16,
         optimizer_class: type[torch.optim.Optimizer] = torch.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
+        condition_slice: Sequence[int] | None = None,
     ) -> None:
         super().__init__(
             observation_space,
@@ -54,6 +88,7 @@ class CoachGANPolicy(BasePolicy):
         low = np.asarray(condition_low, dtype=np.float32)
         high = np.asarray(condition_high, dtype=np.float32)
         self.condition_low, self.condition_high = low.tolist(), high.tolist()
+        self.condition_slice = _check_condition_slice(condition_slice, observation_space, low.size)
         self.net_arch, self.latent_dim = [int(w) for w in net_arch], int(latent_dim)
         self.register_buffer("condition_mid", torch.as_tensor((low + high) / 2))
         self.register_buffer("condition_half", torch.as_tensor(np.maximum((high - low) / 2, 1e-6)))
@@ -76,8 +111,14 @@ class CoachGANPolicy(BasePolicy):
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
             lr_schedule=self._dummy_schedule,
+            condition_slice=list(self.condition_slice),
         )
         return data
+
+    def extract_condition(self, observation: ObsType) -> ObsType:
+        """The condition entries of observations ``(..., obs_dim)`` (arrays or tensors)."""
+        start, stop = self.condition_slice
+        return observation[..., start:stop]
 
     def generate(self, condition: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """Pose actions in ``[-1, 1]`` for conditions ``(B, condition_dim)`` and noise ``z``."""
@@ -88,7 +129,7 @@ class CoachGANPolicy(BasePolicy):
         return self._predict(obs, deterministic)
 
     def _predict(self, observation: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
-        condition = observation[..., -self.condition_dim :].float()
+        condition = self.extract_condition(observation).float()
         shape = (condition.shape[0], self.latent_dim)
         # Deterministic: the generator's output at the centre of its noise distribution.
         z = (

@@ -28,11 +28,18 @@ LOSSES = ("normalized", "wgan", "distance")
 class CoachGANStudent(BaseAlgorithm):
     """CoachGAN student (Mounsif et al., ICINCO 2020, eq. 3).
 
-    A conditional generator ``G_S(c, z)`` proposes a pose for the student's arm for each ball
-    launch condition ``c``; a differentiable ISV map ``R_ISV`` turns the pose into what the
-    teacher judges (bat position or rebound velocity) and the generator descends the teacher's
-    verdict. The student never steps its env: the env only supplies the spaces, the arm
-    geometry and launch conditions, drawn by ``reset()`` into a pool before training.
+    A conditional generator ``G_S(c, z)`` proposes a pose for the student's arm for each task
+    condition ``c`` (a ball launch, a reacher's target); a differentiable ISV map ``R_ISV``
+    turns the pose into what the teacher judges (bat position, rebound velocity, fingertip
+    position) and the generator descends the teacher's verdict. The student never steps its
+    env: the env only supplies the spaces, the arm geometry and conditions, drawn by
+    ``reset()`` into a pool before training.
+
+    The env must have the attributes ``control`` (``"pose"``), ``arm`` (its
+    :class:`~coachgan_envs.arm.ArmSpec`) and ``condition_space`` (a ``Box`` bounding the
+    condition), and a flat ``Box`` observation holding the condition: at the entries
+    ``condition_slice = (start, stop)`` when the env has that attribute (PlanarReacher: its
+    target), else in its last entries (Tennis2D).
 
     One timestep of ``learn(total_timesteps)`` is one gradient step of the generator on a batch
     of ``batch_size`` (condition, noise) samples; callbacks are called once per gradient step
@@ -40,9 +47,9 @@ class CoachGANStudent(BaseAlgorithm):
 
     Args:
         policy: ``"MlpPolicy"`` or a :class:`CoachGANPolicy` subclass.
-        env: the student's env, a pose-control env whose ``condition_space`` attribute bounds
-            the condition found in the last entries of its observation (e.g.
-            ``gym.make("Tennis2D-v0", n_joints=5, control="pose")``); one env, not several.
+        env: the student's env, a pose-control env as described above (e.g.
+            ``gym.make("Tennis2D-v0", n_joints=5, control="pose")`` or
+            ``gym.make("PlanarReacher-v0", n_links=3, control="pose")``); one env, not several.
         teacher: the trained :class:`ConditionalWGANGP` teacher (kept frozen). Needed to learn;
             a loaded model carries its teacher.
         isv_map: module ``(condition, joint_angles) -> isv`` matching the teacher's ISV, or
@@ -116,13 +123,14 @@ class CoachGANStudent(BaseAlgorithm):
         self.teacher, self.isv_map = teacher, isv_map
         self.loss, self.batch_size, self.n_conditions = loss, batch_size, n_conditions
         self._conditions: torch.Tensor | None = None
+        self.condition_slice: list[int] | None = None
         if self.env is not None:
             self._read_env()
         if _init_setup_model:
             self._setup_model()
 
     def _read_env(self) -> None:
-        """Arm geometry and condition bounds of the env (the only things taken from it)."""
+        """Arm geometry, condition bounds and location of the env (all that is taken from it)."""
         (control,) = self.env.get_attr("control")
         if control != "pose":
             raise ValueError(f"the student's env must use control='pose', got {control!r}")
@@ -136,6 +144,10 @@ class CoachGANStudent(BaseAlgorithm):
         self.arm_config = arm.to_dict()
         self.condition_low = condition_space.low.tolist()
         self.condition_high = condition_space.high.tolist()
+        # Envs without the attribute (Tennis2D) keep their condition last.
+        if self.env.has_attr("condition_slice"):
+            (location,) = self.env.get_attr("condition_slice")
+            self.condition_slice = None if location is None else [int(v) for v in location]
 
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
@@ -149,6 +161,7 @@ class CoachGANStudent(BaseAlgorithm):
             self.lr_schedule,
             condition_low=self.condition_low,
             condition_high=self.condition_high,
+            condition_slice=self.condition_slice,
             **self.policy_kwargs,
         ).to(self.device)
         # A loaded model rebuilds its teacher and ISV map from their specs; set_parameters then
@@ -178,9 +191,9 @@ class CoachGANStudent(BaseAlgorithm):
         return self._q_low + (actions + 1.0) * self._q_half
 
     def _draw_conditions(self) -> None:
-        """Launch conditions from ``n_conditions`` env resets (the env is never stepped)."""
+        """Conditions from ``n_conditions`` env resets (the env is never stepped)."""
         obs = np.concatenate([self.env.reset() for _ in range(self.n_conditions)])
-        condition = obs[:, -len(self.condition_low) :]
+        condition = self.policy.extract_condition(obs)
         self._conditions = torch.as_tensor(condition, dtype=torch.float32, device=self.device)
 
     def student_loss(

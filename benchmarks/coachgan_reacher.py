@@ -1,0 +1,348 @@
+"""CoachGAN on the planar reachers: a 2-link expert teaches 3-link and 4-link students.
+
+For every seed: train the 2-link expert with SB3 (SAC with hindsight experience replay on
+``PlanarReacherGoal-v0``, torque control, its sparse reward), record its ISV dataset
+(:class:`~coachgan_envs.wrappers.GoalISVRecorder`) on random goals, train the teacher (a
+conditional WGAN-GP on (goal, fingertip at the goal) pairs) and, through
+:class:`~coachgan_sb3.CoachGANStudent` with the analytic fingertip kinematics, a 3-link and a
+4-link student that never step their env.
+
+Success, on the same held-out goals for every model (drawn like the env's targets, uniform in
+the disc of radius 0.2 m), with PlanarReacherGoal's radius of 0.02 m:
+
+- expert: the goal is reached at some step of the 50-step episode (the fingertip ends a step
+  within the radius), acting every step from the env's starting state;
+  ``final_success``: within the radius after the last step.
+- student: one pose sampled per goal, commanded at every step of the pose-control env for the
+  50 steps of an episode from the starting state; success: the fingertip is within the radius
+  after the last step (the held pose has settled), ``reached_at_some_step`` as the expert's
+  measure, ``analytic_success``: the forward kinematics of the pose lies within the radius.
+
+The ISV (``--isv``): ``final`` (default), the expert's fingertip after the last step of the
+episodes that end within the radius, where its reach settled; or ``first``, the fingertip after
+the first step within the radius (``info["fingertip_at_goal"]``), the event of reaching, which
+lies towards the rim of the goal disc (the arm comes in from outside). On seed 0 the 3- and
+4-link students' median errors were 8.8 and 8.1 mm with ``final``, 11.8 and 13.0 mm with
+``first``, their success 0.84 and 0.91 against 0.90 and 0.92.
+
+Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``. Usage::
+
+    python benchmarks/coachgan_reacher.py --out runs/reacher             # ~6 min a seed
+    python benchmarks/coachgan_reacher.py --out runs/reacher --seeds 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import SAC, HerReplayBuffer
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
+
+import coachgan_envs  # noqa: F401  (registers the reachers)
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.datasets import GoalISVDataset
+from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
+from coachgan_sb3.evaluation import reach_with_held_poses, reach_with_policy, student_poses
+from coachgan_sb3.expert import NormalizedPolicy
+
+EXPERT_LINKS = 2
+STUDENT_LINKS = (3, 4)
+HELD_OUT_SEED = 12_345
+#: The expert's recipe: the SB3 zoo's SAC + HER for FetchReach (sparse reward, gamma 0.95,
+#: tau 0.05, small networks), on joint observations normalised by VecNormalize (the joint
+#: speeds reach tens of rad/s). Normalised, one seed reached 0.58, 0.77 and 0.95 of 200 goals
+#: after 10k, 15k and 20k steps; unnormalised 0.33, 0.44 and 0.77.
+EXPERT_KWARGS: dict[str, Any] = {
+    "replay_buffer_class": HerReplayBuffer,
+    "replay_buffer_kwargs": {"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+    "learning_starts": 1000,
+    "batch_size": 256,
+    "learning_rate": 1e-3,
+    "gamma": 0.95,
+    "tau": 0.05,
+    "policy_kwargs": {"net_arch": [64, 64]},
+}
+
+
+@dataclass
+class Preset:
+    expert_steps: int
+    isv_episodes: int
+    teacher_steps: int
+    student_steps: int
+    held_out: int = 500
+
+
+PRESETS = {
+    "smoke": Preset(
+        expert_steps=1500, isv_episodes=200, teacher_steps=20, student_steps=20, held_out=20
+    ),
+    "default": Preset(
+        expert_steps=20_000, isv_episodes=2000, teacher_steps=1500, student_steps=4000
+    ),
+}
+
+
+def timed(fn, *args, **kwargs) -> tuple[Any, float]:
+    start = time.perf_counter()
+    result = fn(*args, **kwargs)
+    return result, time.perf_counter() - start
+
+
+def train_expert(steps: int, seed: int) -> SAC:
+    """The 2-link expert on ``PlanarReacherGoal-v0`` (torque control, sparse reward)."""
+    venv = make_vec_env("PlanarReacherGoal-v0", env_kwargs={"n_links": EXPERT_LINKS}, seed=seed)
+    venv = VecNormalize(venv, norm_obs=True, norm_reward=False, norm_obs_keys=["observation"])
+    model = SAC("MultiInputPolicy", venv, seed=seed, device="cpu", **EXPERT_KWARGS)
+    return model.learn(steps)
+
+
+def disc_goals(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
+    """``n`` goals uniform in the disc of ``radius`` (by rejection, like the env's targets)."""
+    points = rng.uniform(-radius, radius, size=(4 * n + 16, 2))
+    return points[np.linalg.norm(points, axis=1) < radius][:n]
+
+
+def teacher_pairs(dataset: GoalISVDataset, isv: str) -> tuple[np.ndarray, np.ndarray]:
+    """(goal, fingertip) pairs of the expert's dataset for the chosen ISV."""
+    if isv == "final":
+        rows = dataset.ended_at_goal()
+        return rows.condition, rows.final_fingertip
+    rows = dataset.reached_only()
+    return rows.condition, rows.fingertip_at_goal
+
+
+def student_scores(
+    student: CoachGANStudent, env: gym.Env, goals: np.ndarray, seed: int
+) -> tuple[dict[str, float], np.ndarray]:
+    """The student's success rates on ``goals`` and its poses' fingertips."""
+    arm: ArmSpec = env.unwrapped.arm
+    poses = student_poses(student, goals, seed=seed)
+    played = reach_with_held_poses(env, poses, goals, seed=HELD_OUT_SEED)
+    # What the float32 pose actions command, as the env receives them.
+    commanded = arm.denormalize(arm.normalize(poses).astype(np.float32))
+    fingertips = arm.forward_kinematics(commanded).bat_tip
+    radius = env.unwrapped.distance_threshold
+    return {
+        "success": float(played.final_success.mean()),
+        "reached_at_some_step": float(played.goal_reached.mean()),
+        "analytic_success": float((np.linalg.norm(fingertips - goals, axis=1) <= radius).mean()),
+        "median_error_m": float(np.median(played.final_distance)),
+    }, fingertips
+
+
+def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
+    torch.manual_seed(seed)
+    expert_env = gym.make("PlanarReacherGoal-v0", n_links=EXPERT_LINKS)
+    radius = expert_env.unwrapped.target_radius
+    held = disc_goals(np.random.default_rng(HELD_OUT_SEED), preset.held_out, radius)
+    results, seconds, extra = {}, {}, {}
+
+    log(f"[seed {seed}] expert: SAC + HER, {preset.expert_steps} steps")
+    model, seconds["expert"] = timed(train_expert, preset.expert_steps, seed)
+    expert = NormalizedPolicy(model)
+    played = reach_with_policy(expert, expert_env, held, seed=HELD_OUT_SEED)
+    results["expert"] = {
+        "success": float(played.goal_reached.mean()),
+        "final_success": float(played.final_success.mean()),
+        "median_final_error_m": float(np.median(played.final_distance)),
+    }
+    log(f"  expert: {results['expert']}")
+
+    log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} expert episodes on random goals")
+    goals = disc_goals(np.random.default_rng(seed + 1), preset.isv_episodes, radius)
+    dataset, seconds["isv_dataset"] = timed(
+        reach_with_policy, expert, expert_env, goals, seed=seed + 1
+    )
+    conditions, fingertips = teacher_pairs(dataset, isv)
+    extra["isv"] = {**dataset.summary(), "teacher_pairs": len(conditions)}
+    if len(conditions) < 2:
+        raise SystemExit(f"the expert gave {len(conditions)} (goal, ISV) pairs: train it longer")
+
+    log(f"[seed {seed}] teacher: {preset.teacher_steps} steps on {len(conditions)} pairs")
+    teacher = ConditionalWGANGP(2, 2)
+    gen = torch.Generator().manual_seed(seed)
+    _, seconds["teacher"] = timed(
+        teacher.fit, conditions, fingertips, preset.teacher_steps, generator=gen
+    )
+    extra["teacher_calibration"] = teacher.calibration
+
+    figures = {"held": held, "expert_fingertips": played.final_fingertip, "students": {}}
+    for n_links in STUDENT_LINKS:
+        env = gym.make("PlanarReacher-v0", n_links=n_links, control="pose")
+        student = CoachGANStudent(
+            "MlpPolicy",
+            env,
+            teacher=teacher,
+            isv_map=AnalyticFK(env.unwrapped.arm, point="bat_tip"),
+            seed=seed,
+        )
+        name = f"student_{n_links}_links"
+        results[f"untrained_{name}"], _ = student_scores(student, env, held, seed)
+        seconds[f"untrained_{name}"] = 0.0
+        log(f"[seed {seed}] {name}: {preset.student_steps} steps")
+        _, seconds[name] = timed(student.learn, preset.student_steps)
+        results[name], tips = student_scores(student, env, held, seed)
+        figures["students"][n_links] = (env.unwrapped.arm, student, tips)
+        log(f"  {name}: {results[name]}")
+    return {"results": results, "seconds": seconds, "extra": extra}, figures
+
+
+def stats(values: list[float]) -> dict[str, Any]:
+    arr = np.array(values, dtype=float)
+    return {"mean": float(arr.mean()), "std": float(arr.std()), "per_seed": arr.tolist()}
+
+
+def aggregate(per_seed: list[dict]) -> dict[str, Any]:
+    """Mean, std and per-seed values of every model's scores and training seconds."""
+    out = {}
+    for name in per_seed[0]["results"]:
+        out[name] = {
+            key: stats([s["results"][name][key] for s in per_seed])
+            for key in per_seed[0]["results"][name]
+        }
+        out[name]["train_seconds"] = stats([s["seconds"][name] for s in per_seed])
+    expert = out["expert"]["success"]["mean"]
+    for name in out:
+        if name != "expert":
+            out[name]["success_vs_expert"] = out[name]["success"]["mean"] / expert
+    return out
+
+
+def make_figure(figs: dict, summary: dict, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    held, radius = figs["held"], 0.02
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    ax = axes[0]
+    colours = {3: "tab:blue", 4: "tab:orange"}
+    for k, goal in enumerate(held[:6]):
+        ax.add_patch(plt.Circle(goal, radius, color="tab:red", alpha=0.25))
+        ax.plot(*goal, "x", color="tab:red")
+        for n_links, (arm, student, _) in figs["students"].items():
+            q = student_poses(student, goal[None], seed=k)[0]
+            joints = arm.forward_kinematics(q).joints
+            tip = arm.forward_kinematics(q).bat_tip
+            line = np.vstack([joints, tip])
+            ax.plot(*line.T, "-o", ms=2, lw=1.2, color=colours[n_links], alpha=0.8)
+    ax.add_patch(plt.Circle((0, 0), 0.2, fill=False, ls="--", color="0.5"))
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.23, 0.23)
+    ax.set_ylim(-0.23, 0.23)
+    ax.set_title("Student poses for six held-out goals (3 links blue, 4 orange)")
+
+    ax = axes[1]
+    ax.add_patch(plt.Circle((0, 0), 1000 * radius, fill=False, color="tab:red", lw=1.5))
+    offsets = {"expert (final fingertip)": (figs["expert_fingertips"], "k")}
+    for n_links, (_, _, tips) in figs["students"].items():
+        offsets[f"{n_links}-link student"] = (tips, colours[n_links])
+    for label, (tips, colour) in offsets.items():
+        d = 1000 * (tips - held)
+        ax.scatter(d[:, 0], d[:, 1], s=4, alpha=0.5, color=colour, label=label)
+    ax.set_xlim(-60, 60)
+    ax.set_ylim(-60, 60)
+    ax.set_aspect("equal")
+    ax.set_xlabel("fingertip - goal, x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(fontsize=7, loc="upper right", markerscale=3)
+    ax.set_title("Fingertips relative to their goals (circle: 20 mm radius)")
+
+    ax = axes[2]
+    names = list(summary)
+    means = [summary[n]["success"]["mean"] for n in names]
+    stds = [summary[n]["success"]["std"] for n in names]
+    ax.bar(range(len(names)), means, yerr=stds, color="0.6", capsize=3)
+    for i, (m, sd) in enumerate(zip(means, stds, strict=True)):
+        ax.text(i, m + sd + 0.02, f"{m:.2f}", ha="center", fontsize=8)
+    ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=7)
+    ax.set_ylim(0, 1.15)
+    ax.set_ylabel("success rate")
+    ax.set_title(
+        "Success on the held-out goals (expert: reached at some step;\n"
+        "students: held pose within the radius after 50 steps)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    path = out / "coachgan_reacher.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds 0 .. N-1")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="default")
+    parser.add_argument("--isv", choices=("final", "first"), default="final")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    preset = PRESETS[args.preset]
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    per_seed, figures = [], None
+    for seed in range(args.seeds):
+        result, figs = run_seed(seed, preset, args.isv, lambda msg: print(msg, flush=True))
+        per_seed.append(result)
+        figures = figures or figs
+    summary = aggregate(per_seed)
+    payload = {
+        "command": f"python benchmarks/coachgan_reacher.py --out {args.out} --seeds {args.seeds}"
+        + (f" --preset {args.preset}" if args.preset != "default" else "")
+        + (f" --isv {args.isv}" if args.isv != "final" else ""),
+        "preset": asdict(preset),
+        "isv": args.isv,
+        "success": {
+            "expert": "goal reached at some step of the 50-step episode (distance <= 0.02 m)",
+            "student": "sampled pose held 50 steps in pose control: distance <= 0.02 m at the end",
+        },
+        "expert_algorithm": {
+            "algo": "SAC",
+            "env": "PlanarReacherGoal-v0",
+            "vec_normalize": {"norm_obs_keys": ["observation"]},
+            **EXPERT_KWARGS,
+        },
+        "machine": {
+            "python": platform.python_version(),
+            "torch_threads": 1,
+            # The CPUs are shared: the timings depend on the other jobs.
+            "load_average_1_5_15_min_at_end": list(os.getloadavg()),
+        },
+        **summary,
+        # The rest of the transfer: recording the expert's episodes, fitting the teacher.
+        "transfer_seconds": {
+            step: stats([s["seconds"][step] for s in per_seed])
+            for step in ("isv_dataset", "teacher")
+        },
+        "per_seed": per_seed,
+    }
+    (args.out / "results.json").write_text(json.dumps(payload, indent=2, default=str))
+    figure = make_figure(figures, summary, args.out)
+
+    expert = summary["expert"]["success"]["mean"]
+    print(f"\n{'model':<26} {'success':>13} {'vs expert':>10} {'train s':>9}")
+    for name, row in summary.items():
+        s, t = row["success"], row["train_seconds"]
+        print(
+            f"{name:<26} {s['mean']:>7.3f}±{s['std']:.3f} {s['mean'] / expert:>10.2f} "
+            f"{t['mean']:>9.1f}"
+        )
+    print(f"wrote {args.out / 'results.json'} and {figure}")
+
+
+if __name__ == "__main__":
+    main()
