@@ -8,6 +8,7 @@ generator minimises ``-E[D(c, G(c, z))]``.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import warnings
@@ -75,6 +76,11 @@ class ConditionalWGANGP(nn.Module):
     uninformed guesses, so that :meth:`score` reports a normalised evaluation: 1 on expert ISV
     and 0 on guesses (the scale of the paper's Figure 7 and the "1" of its eq. 3).
 
+    What judges a student (:meth:`critic_value`, :meth:`score`, :meth:`calibrate`) is, by
+    default, an exponential moving average of the critic's weights over training
+    (``critic_average``), not the last critic: the adversarial game keeps moving the critic's
+    peaks, and a student that climbs the last critic inherits where they happened to be.
+
     Args:
         condition_dim: size of the condition ``c`` (5 for Tennis2D).
         sample_dim: size of the generator's samples (2 for a bat position).
@@ -95,6 +101,12 @@ class ConditionalWGANGP(nn.Module):
             the generator's current samples; once those are good, its values away from the
             data drift, and a student starting far away gets no useful gradient. The guesses
             keep the whole task space ranked (0 is plain WGAN-GP).
+        critic_average: decay of the moving average of the critic's weights that judges
+            students (in ``[0, 1)``; 0 judges with the last critic). On the transfer
+            benchmark's expert data (seeds 0 and 1, 2000 teacher steps, 3000 student steps)
+            0.999 took the 5-joint students from 0.914 and 0.908 to 0.982 and 0.920 (actual
+            kinematics) and from 0.976 and 0.986 to 0.988 and 0.990 (rebound speed);
+            ``benchmarks/RESULTS.md``.
     """
 
     def __init__(
@@ -110,6 +122,7 @@ class ConditionalWGANGP(nn.Module):
         betas: tuple[float, float] = (0.5, 0.9),
         batch_size: int = 256,
         guess_fraction: float = 0.25,
+        critic_average: float = 0.999,
     ) -> None:
         super().__init__()
         for name, value in (
@@ -126,11 +139,14 @@ class ConditionalWGANGP(nn.Module):
             raise ValueError(f"learning_rate must be > 0, got {learning_rate!r}")
         if not 0.0 <= guess_fraction < 1.0:
             raise ValueError(f"guess_fraction must be in [0, 1), got {guess_fraction!r}")
+        if not 0.0 <= critic_average < 1.0:
+            raise ValueError(f"critic_average must be in [0, 1), got {critic_average!r}")
         self.condition_dim, self.sample_dim, self.latent_dim = condition_dim, sample_dim, latent_dim
         self.hidden = tuple(int(h) for h in hidden)
         self.gp_weight, self.n_critic = float(gp_weight), int(n_critic)
         self.learning_rate, self.betas = float(learning_rate), tuple(float(b) for b in betas)
         self.batch_size, self.guess_fraction = int(batch_size), float(guess_fraction)
+        self.critic_average = float(critic_average)
 
         self.isv_transform = isv_transform
         if isv_transform is not None:
@@ -144,6 +160,9 @@ class ConditionalWGANGP(nn.Module):
         self.sample_norm = Standardizer(sample_dim)
         self.isv_norm = Standardizer(self.isv_dim)
         self.critic = mlp(condition_dim + self.isv_dim, 1, self.hidden)
+        self.averaged_critic = (
+            copy.deepcopy(self.critic).requires_grad_(False) if self.critic_average else None
+        )
         self.generator = mlp(condition_dim + latent_dim, sample_dim, self.hidden)
         self.critic_optimizer = torch.optim.Adam(
             self.critic.parameters(), lr=learning_rate, betas=self.betas
@@ -156,6 +175,8 @@ class ConditionalWGANGP(nn.Module):
         self.register_buffer("reference_scores", torch.tensor([1.0, 0.0]))
         self.register_buffer("fitted", torch.tensor(False))
         self.register_buffer("guess_box", torch.zeros(2, sample_dim))
+        if self.averaged_critic is not None:  # teachers without it load files from before it
+            self.register_buffer("critic_updates", torch.tensor(0))
         self.history: dict[str, list[float]] = {
             "step": [],
             "critic_loss": [],
@@ -181,11 +202,13 @@ class ConditionalWGANGP(nn.Module):
             "betas": list(self.betas),
             "batch_size": self.batch_size,
             "guess_fraction": self.guess_fraction,
+            "critic_average": self.critic_average,
         }
 
     @classmethod
     def from_config(cls, config: dict[str, Any]) -> ConditionalWGANGP:
         config = dict(config)
+        config.setdefault("critic_average", 0.0)  # teachers saved before it existed
         spec = config.pop("isv_transform")
         config["betas"] = tuple(config["betas"])
         return cls(isv_transform=None if spec is None else build_module(spec), **config)
@@ -208,8 +231,10 @@ class ConditionalWGANGP(nn.Module):
         return samples if self.isv_transform is None else self.isv_transform(c, samples)
 
     def critic_value(self, c: torch.Tensor, isv: torch.Tensor) -> torch.Tensor:
-        """Raw critic score ``D(c, x)`` of ISV ``x`` (physical units), shape ``(B,)``."""
-        return self.critic(torch.cat([self.condition_norm(c), self.isv_norm(isv)], dim=-1))[..., 0]
+        """Raw score ``D(c, x)`` of ISV ``x`` (physical units), shape ``(B,)``, by the averaged
+        critic (the last one with ``critic_average=0``)."""
+        critic = self.critic if self.averaged_critic is None else self.averaged_critic
+        return critic(torch.cat([self.condition_norm(c), self.isv_norm(isv)], dim=-1))[..., 0]
 
     def score(self, c: torch.Tensor, isv: torch.Tensor) -> torch.Tensor:
         """Normalised critic score: 1 on average for expert ISV, 0 for uninformed guesses."""
@@ -247,7 +272,20 @@ class ConditionalWGANGP(nn.Module):
         self.critic_optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.critic_optimizer.step()
+        if self.averaged_critic is not None:
+            self._update_averaged_critic()
         return loss, d_real - d_fake, penalty
+
+    @torch.no_grad()
+    def _update_averaged_critic(self) -> None:
+        """Move the averaged critic's weights towards the critic's after update ``n``, by
+        ``1 - min(critic_average, (1 + n) / (10 + n))``: short runs average over fewer updates
+        (TensorFlow's ``num_updates`` correction), so early weights do not linger."""
+        self.critic_updates += 1
+        n = self.critic_updates.item()
+        weight = 1.0 - min(self.critic_average, (1.0 + n) / (10.0 + n))
+        for avg, p in zip(self.averaged_critic.parameters(), self.critic.parameters(), strict=True):
+            avg.lerp_(p, weight)
 
     def fit(
         self,

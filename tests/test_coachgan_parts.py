@@ -67,6 +67,57 @@ def test_teacher_save_load_round_trip(toy_teacher, tmp_path):
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
 
 
+def test_averaged_critic_update_rule():
+    teacher = ConditionalWGANGP(5, 2, hidden=(8, 8), critic_average=0.9)
+    avg, live = teacher.averaged_critic[0].weight, teacher.critic[0].weight
+    with torch.no_grad():
+        avg.fill_(0.0)
+        live.fill_(1.0)
+    expected = 0.0
+    for n in range(1, 40):
+        teacher._update_averaged_critic()
+        expected += (1.0 - min(0.9, (1 + n) / (10 + n))) * (1.0 - expected)
+        assert torch.allclose(avg, torch.full_like(avg, expected))
+    assert teacher.critic_updates.item() == 39
+    assert 0.9 < expected < 1.0
+
+
+def test_students_are_judged_by_the_averaged_critic():
+    torch.manual_seed(0)
+    c, x = toy_pairs(300)
+    teacher = ConditionalWGANGP(5, 2, hidden=(16, 16), critic_average=0.5)
+    teacher.fit(c, x, n_steps=2)
+    assert teacher.critic_updates.item() == 2 * teacher.n_critic
+    ct, xt = torch.as_tensor(c, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
+    inputs = torch.cat([teacher.condition_norm(ct), teacher.isv_norm(xt)], dim=-1)
+    with torch.no_grad():
+        averaged, last = teacher.averaged_critic(inputs)[:, 0], teacher.critic(inputs)[:, 0]
+        assert not torch.equal(averaged, last)
+        assert torch.equal(teacher.critic_value(ct, xt), averaged)
+        plain = ConditionalWGANGP(5, 2, hidden=(16, 16), critic_average=0.0)
+        own = ("averaged", "critic_updates")
+        plain.load_state_dict(
+            {k: v for k, v in teacher.state_dict().items() if not k.startswith(own)}
+        )
+        assert plain.averaged_critic is None
+        assert torch.equal(plain.critic_value(ct, xt), last)
+
+
+def test_teacher_saved_before_critic_averaging_loads(tmp_path):
+    c, x = toy_pairs(200)
+    teacher = ConditionalWGANGP(5, 2, hidden=(16, 16), critic_average=0.0)
+    teacher.fit(c, x, n_steps=2)
+    path = teacher.save(tmp_path / "old.pt")
+    payload = torch.load(path, weights_only=True)
+    del payload["spec"]["config"]["critic_average"]  # the file format before the option
+    torch.save(payload, path)
+    loaded = ConditionalWGANGP.load(path)
+    assert loaded.averaged_critic is None
+    ct, xt = torch.as_tensor(c, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
+    with torch.no_grad():
+        assert torch.equal(loaded.score(ct, xt), teacher.score(ct, xt))
+
+
 def test_damaged_teacher_file_raises(toy_teacher, tmp_path):
     path = toy_teacher.save(tmp_path / "teacher.pt")
     path.write_bytes(path.read_bytes()[:100])
@@ -82,6 +133,7 @@ def test_damaged_teacher_file_raises(toy_teacher, tmp_path):
         ({"gp_weight": -1.0}, "gp_weight"),
         ({"learning_rate": 0.0}, "learning_rate"),
         ({"n_critic": 0}, "n_critic"),
+        ({"critic_average": 1.0}, "critic_average"),
     ],
 )
 def test_teacher_bad_arguments_raise(kwargs, name):

@@ -246,7 +246,13 @@ def test_playing_held_poses_agrees_with_the_interception_score():
 
 def test_learning_leaves_the_teacher_untouched_and_trainable(teacher):
     before = {k: v.clone() for k, v in teacher.state_dict().items()}
+    trainable = [p.requires_grad for p in teacher.parameters()]
     student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
     student.learn(30)
     assert all(torch.equal(before[k], v) for k, v in teacher.state_dict().items())
-    assert all(p.requires_grad for p in teacher.parameters())
+    assert [p.requires_grad for p in teacher.parameters()] == trainable
+    # The networks the teacher trains stay trainable; its averaged critic never is.
+    assert all(
+        p.requires_grad for p in (*teacher.critic.parameters(), *teacher.generator.parameters())
+    )
+    assert not any(p.requires_grad for p in teacher.averaged_critic.parameters())
