@@ -103,10 +103,9 @@ class ConditionalWGANGP(nn.Module):
             keep the whole task space ranked (0 is plain WGAN-GP).
         critic_average: decay of the moving average of the critic's weights that judges
             students (in ``[0, 1)``; 0 judges with the last critic). On the transfer
-            benchmark's expert data (seeds 0 and 1, 2000 teacher steps, 3000 student steps)
-            0.999 took the 5-joint students from 0.914 and 0.908 to 0.982 and 0.920 (actual
-            kinematics) and from 0.976 and 0.986 to 0.988 and 0.990 (rebound speed);
-            ``benchmarks/RESULTS.md``.
+            benchmark's expert data (3 seeds, 2000 teacher steps, 3000 student steps) 0.999
+            gave the 5-joint students 0.943 mean interception against 0.921 (actual
+            kinematics) and 0.988 against 0.981 (rebound speed); ``benchmarks/RESULTS.md``.
     """
 
     def __init__(
