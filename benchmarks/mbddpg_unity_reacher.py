@@ -60,7 +60,13 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mbddpg_vs_ddpg import ALGORITHMS, COMMON, MBDDPG_KWARGS, write_json_atomic  # noqa: E402
+from mbddpg_vs_ddpg import (  # noqa: E402
+    ALGORITHMS,
+    COMMON,
+    MBDDPG_KWARGS,
+    algorithm_kwargs,
+    write_json_atomic,
+)
 
 import coachgan_envs  # noqa: E402, F401  (registers UnityReacher-v0)
 from coachgan_envs.reacher.unity import (  # noqa: E402
@@ -86,19 +92,6 @@ def unity_settings(arms: int) -> dict[str, Any]:
         train_freq=1,
         gradient_steps=1,
     )
-
-
-def algorithm_kwargs(
-    algo: str, common: dict[str, Any], mbddpg_kwargs: dict[str, Any]
-) -> dict[str, Any]:
-    """``common`` plus, for ModelBasedDDPG, its own settings (as ``mbddpg_vs_ddpg.run``)."""
-    kwargs = copy.deepcopy(common)
-    if algo == "ModelBasedDDPG":
-        own = copy.deepcopy(mbddpg_kwargs)
-        # Model networks are added to the matched actor/critic sizes, not put in their place
-        policy_kwargs = {**kwargs.get("policy_kwargs", {}), **own.pop("policy_kwargs", {})}
-        kwargs.update(own, policy_kwargs=policy_kwargs)
-    return kwargs
 
 
 class UnityScoreCallback(BaseCallback):

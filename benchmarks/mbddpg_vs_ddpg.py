@@ -130,6 +130,19 @@ class EvalRecorder(BaseCallback):
         return (time.perf_counter() - wall - self.eval_seconds) / steps if steps > 0 else None
 
 
+def algorithm_kwargs(
+    algo: str, common: dict[str, Any], mbddpg_kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """``common`` (the matched settings) plus, for ModelBasedDDPG, its own settings."""
+    kwargs = copy.deepcopy(common)
+    if algo == "ModelBasedDDPG":
+        own = copy.deepcopy(mbddpg_kwargs)
+        # Model networks are added to the matched actor/critic sizes, not put in their place
+        policy_kwargs = {**kwargs.get("policy_kwargs", {}), **own.pop("policy_kwargs", {})}
+        kwargs.update(own, policy_kwargs=policy_kwargs)
+    return kwargs
+
+
 def run(
     env_id: str,
     algo: str,
@@ -146,13 +159,8 @@ def run(
     eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs)
     n_actions = env.action_space.shape[0]
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    kwargs = dict(copy.deepcopy(config.common), **common_kwargs, action_noise=noise, seed=seed)
-    if algo == "ModelBasedDDPG":
-        own = copy.deepcopy(mbddpg_kwargs)
-        # Model networks are added to the matched actor/critic sizes, not put in their place
-        policy_kwargs = {**kwargs["policy_kwargs"], **own.pop("policy_kwargs", {})}
-        kwargs.update(own, policy_kwargs=policy_kwargs)
-    model = ALGORITHMS[algo]("MlpPolicy", env, **kwargs)
+    kwargs = algorithm_kwargs(algo, {**config.common, **common_kwargs}, mbddpg_kwargs)
+    model = ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
     recorder = EvalRecorder(eval_env, eval_freq, eval_episodes, config.threshold, stop)
     model.learn(steps, callback=recorder)
     reached = [s for s, ret in recorder.curve if ret >= config.threshold]
