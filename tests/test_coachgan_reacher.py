@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 from gymnasium import spaces
+from helpers import StepCounter
 
 import coachgan_envs  # noqa: F401  (registers the ids)
 from coachgan_envs.datasets import GOAL_SCHEMA, GoalISVDataset, ISVDataset, ISVDatasetError
@@ -17,18 +18,6 @@ from coachgan_envs.wrappers import GoalISVRecorder
 from coachgan_sb3 import AnalyticFK, CoachGANPolicy, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.evaluation import reach_with_held_poses, reach_with_policy, student_poses
 from coachgan_sb3.serialization import build_module, module_spec
-
-
-class StepCounter(gym.Wrapper):
-    """Counts the steps taken through it."""
-
-    def __init__(self, env):
-        super().__init__(env)
-        self.steps = 0
-
-    def step(self, action):
-        self.steps += 1
-        return self.env.step(action)
 
 
 def disc_goals(n: int, seed: int, radius: float = 0.2) -> np.ndarray:

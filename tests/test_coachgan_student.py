@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from helpers import StepCounter
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
@@ -17,18 +18,6 @@ from coachgan_sb3.evaluation import interception_score, play_held_poses, student
 from coachgan_sb3.expert import held_bat_rebounds
 from coachgan_sb3.gan import ConditionalWGANGP
 from coachgan_sb3.isv import LearnedFK
-
-
-class StepCounter(gym.Wrapper):
-    """Counts the steps taken through it."""
-
-    def __init__(self, env):
-        super().__init__(env)
-        self.steps = 0
-
-    def step(self, action):
-        self.steps += 1
-        return self.env.step(action)
 
 
 @pytest.fixture(scope="module")
