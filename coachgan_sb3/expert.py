@@ -85,7 +85,12 @@ def train_expert(
     """
     venv = VecNormalize(make_tennis_vec_env(n_envs, seed, n_joints), norm_reward=False)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=verbose, **{**PPO_KWARGS, **ppo_kwargs})
-    callbacks = [] if callback is None else callback if isinstance(callback, list) else [callback]
+    if callback is None:
+        callbacks = []
+    elif isinstance(callback, list):
+        callbacks = list(callback)  # a copy: the validation callback is not the caller's
+    else:
+        callbacks = [callback]
     if validation_launches:
         launches = LaunchRanges().sample(
             np.random.default_rng(VALIDATION_SEED), validation_launches
@@ -135,7 +140,9 @@ class KeepBestInterception(BaseCallback):
         self.history: list[tuple[int, float]] = []  # (num_timesteps, interception)
 
     def _on_training_start(self) -> None:
+        # Every learn() keeps the best of its own evaluations.
         self._next = self.num_timesteps + self.eval_freq
+        self.best_interception = -1.0
         self._best_state: tuple[dict, Any] | None = None
 
     def _evaluate(self) -> None:

@@ -383,7 +383,7 @@ class Tennis2DEnv(gym.Env):
                 q + min(m, max(-m, lo + (u + 1.0) * half - q))
                 for q, u, lo, half in zip(q0, a, self._low, self._half_range, strict=True)
             ]
-        qdot = [(b - a) / dt for a, b in zip(q0, q1, strict=True)]
+        qdot = [(end - start) / dt for start, end in zip(q0, q1, strict=True)]
         self._set_arm_motion(q1)
 
         terminated = False
@@ -394,7 +394,7 @@ class Tennis2DEnv(gym.Env):
             self._space.step(h)
             if self._touched:
                 t = (j + 1) * h
-                q = np.array([a + v * t for a, v in zip(q0, qdot, strict=True)])
+                q = np.array([start + v * t for start, v in zip(q0, qdot, strict=True)])
                 terminated, wall_hit = self._handle_contacts(q)
                 self._touched.clear()
                 if terminated:
