@@ -254,11 +254,14 @@ def main() -> None:
     curves: dict[str, dict[str, list]] = {}
     for env_id in args.envs:
         steps = args.steps or ENVS[env_id].steps
-        results[env_id], curves[env_id] = {}, {}
-        for algo in args.algos:
-            res = {"steps_to_threshold": [], "seconds_per_step": []}
-            curves[env_id][algo] = []
-            for seed in args.seeds:
+        results[env_id] = {
+            a: {"steps_to_threshold": [], "seconds_per_step": []} for a in args.algos
+        }
+        curves[env_id] = {a: [] for a in args.algos}
+        # Seeds outside, algorithms inside: a run cut short still has every algorithm on the
+        # seeds it finished, and the files below are rewritten after every run.
+        for seed in args.seeds:
+            for algo in args.algos:
                 out = run(
                     env_id,
                     algo,
@@ -275,25 +278,35 @@ def main() -> None:
                     f"{out['seconds_per_step']} s/step, curve {out['curve']}",
                     flush=True,
                 )
-                res["steps_to_threshold"].append(out["steps_to_threshold"])
-                res["seconds_per_step"].append(out["seconds_per_step"])
+                for key in ("steps_to_threshold", "seconds_per_step"):
+                    results[env_id][algo][key].append(out[key])
                 curves[env_id][algo].append(out["curve"])
-            results[env_id][algo] = res
+                if args.out:
+                    write_outputs(args.out, results, curves, args.common_kwargs, mbddpg_kwargs)
     summarize(results)
     if args.out:
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(args.out / "results.json", results)
-        write_json_atomic(
-            args.out / "curves.json",
-            {
-                "command": sys.argv,
-                "common_kwargs": args.common_kwargs,
-                "mbddpg_kwargs": mbddpg_kwargs,
-                "curves": curves,
-            },
-        )
-        plot(curves, args.out / "learning_curves.png")
         print(f"wrote {args.out}/results.json, curves.json, learning_curves.png")
+
+
+def write_outputs(
+    out: Path,
+    results: dict[str, dict[str, dict[str, list]]],
+    curves: dict[str, dict[str, list]],
+    common_kwargs: dict[str, Any],
+    mbddpg_kwargs: dict[str, Any],
+) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "results.json", results)
+    write_json_atomic(
+        out / "curves.json",
+        {
+            "command": sys.argv,
+            "common_kwargs": common_kwargs,
+            "mbddpg_kwargs": mbddpg_kwargs,
+            "curves": curves,
+        },
+    )
+    plot(curves, out / "learning_curves.png")
 
 
 if __name__ == "__main__":
