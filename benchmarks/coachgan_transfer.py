@@ -5,10 +5,11 @@ dataset, train the teacher (conditional WGAN-GP on bat positions at contact) and
 teacher (on rebound velocities predicted from bat positions by a predictor fitted on held-bat
 replays of the expert's contacts), then train 5-joint students with
 the three ISV maps of the paper (actual kinematics, approximated kinematics, ball rebound
-speed), none of which ever steps its env. Baselines: the untrained student, the fake-expert
-generator (its bat positions reached by the expert's arm), a student trained by distance to
-the fake expert's ISV (the alternative the paper set aside) and PPO trained from scratch on the
-5-joint arm for as long as the transfer took.
+speed), none of which ever steps its env. Compared with the untrained student and the
+fake-expert generator (its bat positions reached by the expert's arm); with ``--baselines``
+(on in the full preset) also with a student trained by distance to the fake expert's ISV (the
+alternative the paper set aside), one trained on the normalised eq. 3 loss and PPO trained
+from scratch on the 5-joint arm for as long as the transfer took.
 
 Every model is scored on the same 500 held-out launches: one pose per launch (sampled), arm
 held, ball flown (paper Figure 11); the balls are then played out for the wall accuracy.
@@ -85,8 +86,15 @@ PRESETS = {
         student_steps=20,
         held_out=50,
     ),
+    # The README's main job: the full preset's expert (600k steps left seed 0 at 0.922), with
+    # smaller teacher and student runs and without the baselines, to finish in about 10 minutes.
     "small": Preset(
-        seeds=1, expert_steps=600_000, isv_episodes=2000, teacher_steps=1500, student_steps=1500
+        seeds=1,
+        expert_steps=800_000,
+        isv_episodes=2000,
+        teacher_steps=1500,
+        student_steps=1500,
+        baselines=False,
     ),
     "full": Preset(
         seeds=3, expert_steps=800_000, isv_episodes=4000, teacher_steps=2000, student_steps=3000
@@ -390,6 +398,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/transfer"))
     parser.add_argument("--preset", choices=sorted(PRESETS), default="small")
     parser.add_argument("--seeds", type=int, help="override the preset's number of seeds")
+    parser.add_argument(
+        "--baselines", action="store_true", help="also run the baselines (the full preset does)"
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
@@ -397,6 +408,7 @@ def main() -> None:
     preset = PRESETS[args.preset]
     if args.seeds is not None:
         preset.seeds = args.seeds
+    preset.baselines = preset.baselines or args.baselines
     args.out.mkdir(parents=True, exist_ok=True)
     log_file = (args.out / "log.txt").open("w")
 
