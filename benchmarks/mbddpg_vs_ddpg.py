@@ -15,11 +15,10 @@ never], "seconds_per_step": [per seed]}}}``, ``DIR/curves.json`` (the evaluation
 ``DIR/learning_curves.png``, and prints a table with the ratios to DDPG.
 
 Smoke run:   python benchmarks/mbddpg_vs_ddpg.py --envs Pendulum-v1 --seeds 0 --steps 3000
-Benchmark:   nice -n 10 python benchmarks/mbddpg_vs_ddpg.py --envs Pendulum-v1 Reacher-v5 \
-                 --seeds 0 1 2 --out benchmarks/results/mbddpg_vs_ddpg
+Benchmark:   python benchmarks/mbddpg_vs_ddpg.py --envs Pendulum-v1 Reacher-v5 \
+                 PlanarReacher-v0-3links --seeds 0 1 2 --out benchmarks/results/mbddpg_vs_ddpg
 
-To add an environment (e.g. this package's reachers once they are registered), add an
-``EnvConfig`` to ``ENVS``; ``--envs`` then accepts its id.
+To add an environment, add an ``EnvConfig`` to ``ENVS``; ``--envs`` then accepts its name.
 """
 
 import argparse
@@ -55,6 +54,7 @@ class EnvConfig:
     common: dict[str, Any] = field(default_factory=dict)  # given to every algorithm
     action_noise_std: float = 0.1
     make_kwargs: dict[str, Any] = field(default_factory=dict)  # for gym.make
+    gym_id: str | None = None  # the registered id, where the benchmark's name is not it
 
 
 COMMON = dict(
@@ -72,6 +72,15 @@ ENVS: dict[str, EnvConfig] = {
     # rl-baselines3-zoo's Pendulum settings (gamma 0.98, noise 0.1), with a shorter warm-up
     "Pendulum-v1": EnvConfig(threshold=-200.0, steps=20_000, common=dict(COMMON, gamma=0.98)),
     "Reacher-v5": EnvConfig(threshold=-5.0, steps=50_000, common=dict(COMMON, gamma=0.98)),
+    # This package's reacher with two links is Reacher-v5 (bit for bit); with three it has the
+    # same reward and 0.2 m of arm, one more joint to coordinate and one more torque to pay for.
+    "PlanarReacher-v0-3links": EnvConfig(
+        threshold=-5.0,
+        steps=50_000,
+        common=dict(COMMON, gamma=0.98),
+        make_kwargs=dict(n_links=3),
+        gym_id="PlanarReacher-v0",
+    ),
 }
 
 # ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
@@ -155,8 +164,9 @@ def run(
     mbddpg_kwargs: dict[str, Any],
 ) -> dict[str, Any]:
     config = ENVS[env_id]
-    env = make_vec_env(env_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
-    eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs)
+    gym_id = config.gym_id or env_id
+    env = make_vec_env(gym_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
+    eval_env = make_vec_env(gym_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs)
     n_actions = env.action_space.shape[0]
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
     kwargs = algorithm_kwargs(algo, {**config.common, **common_kwargs}, mbddpg_kwargs)
@@ -206,7 +216,7 @@ def summarize(results: dict[str, dict[str, dict[str, list]]]) -> None:
         return float(np.median(known)) if known and len(known) == len(values) else None
 
     header = ("env", "algorithm", "steps to threshold", "s/step", "steps/DDPG", "time/DDPG")
-    print("{:<14}{:<16}{:<28}{:>9}{:>12}{:>11}".format(*header))
+    print("{:<26}{:<16}{:<28}{:>9}{:>12}{:>11}".format(*header))
     for env_id, per_algo in results.items():
         ddpg = per_algo.get("DDPG")
         for algo, res in per_algo.items():
@@ -217,7 +227,7 @@ def summarize(results: dict[str, dict[str, dict[str, list]]]) -> None:
                 ratios.append(f"{value / base:.2f}" if value and base else "n/a")
             sps_text = f"{sps:.4f}" if sps else "n/a"
             print(
-                f"{env_id:<14}{algo:<16}{str(res['steps_to_threshold']):<28}"
+                f"{env_id:<26}{algo:<16}{str(res['steps_to_threshold']):<28}"
                 f"{sps_text:>9}{ratios[0]:>12}{ratios[1]:>11}"
             )
     print("(ratios use the medians over seeds; n/a where a seed never reached the threshold)")

@@ -1,0 +1,64 @@
+"""benchmarks/mbddpg_vs_ddpg.py runs on tiny settings, on this package's 3-link reacher, and
+writes the results the issue asks for."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "benchmarks" / "mbddpg_vs_ddpg.py"
+
+
+def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
+    common = {
+        "learning_starts": 20,
+        "batch_size": 16,
+        "buffer_size": 500,
+        "policy_kwargs": {"net_arch": [16]},
+    }
+    mbddpg = {"model_warmup_steps": 5, "policy_kwargs": {"model_net_arch": [16]}}
+    subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "--envs",
+            "PlanarReacher-v0-3links",
+            "--algos",
+            "ModelBasedDDPG",
+            "DDPG",
+            "--seeds",
+            "0",
+            "1",
+            "--steps",
+            "60",
+            "--eval-freq",
+            "30",
+            "--eval-episodes",
+            "1",
+            "--common-kwargs",
+            json.dumps(common),
+            "--mbddpg-kwargs",
+            json.dumps(mbddpg),
+            "--out",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert set(results) == {"PlanarReacher-v0-3links"}
+    per_algo = results["PlanarReacher-v0-3links"]
+    assert set(per_algo) == {"ModelBasedDDPG", "DDPG"}
+    for res in per_algo.values():
+        assert set(res) == {"steps_to_threshold", "seconds_per_step"}
+        assert len(res["steps_to_threshold"]) == len(res["seconds_per_step"]) == 2
+        assert all(s > 0 for s in res["seconds_per_step"])
+        # A random 3-link arm's 50-step return is far below the -5 threshold
+        assert res["steps_to_threshold"] == [None, None]
+    curves = json.loads((tmp_path / "curves.json").read_text())
+    assert curves["mbddpg_kwargs"]["model_warmup_steps"] == 5
+    for runs in curves["curves"]["PlanarReacher-v0-3links"].values():
+        assert [[step for step, _ in curve] for curve in runs] == [[30, 60], [30, 60]]
+        assert all(ret < 0 for curve in runs for _, ret in curve)
+    assert (tmp_path / "learning_curves.png").stat().st_size > 10_000
