@@ -20,6 +20,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from coachgan_envs.checks import check_int
+
 #: Total length of the links (without the bat) of a default arm, whatever its joint count.
 DEFAULT_LINK_REACH = 1.5
 DEFAULT_BAT_LENGTH = 0.2
@@ -127,11 +129,8 @@ class ArmSpec:
     @classmethod
     def default(cls, n_joints: int = 4, **kwargs: Any) -> ArmSpec:
         """An arm of ``n_joints`` equal links sharing the default reach of 1.5 m (plus the bat)."""
-        if not isinstance(n_joints, int | np.integer) or isinstance(n_joints, bool):
-            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
-        if n_joints < 1:
-            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints}")
-        return cls(link_lengths=(DEFAULT_LINK_REACH / n_joints,) * int(n_joints), **kwargs)
+        n_joints = check_int("n_joints", n_joints)
+        return cls(link_lengths=(DEFAULT_LINK_REACH / n_joints,) * n_joints, **kwargs)
 
     # --- derived geometry -------------------------------------------------------------------
 

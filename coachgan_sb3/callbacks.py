@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from stable_baselines3.common.callbacks import BaseCallback
 
+from coachgan_envs.checks import check_int
 from coachgan_envs.datasets import ISVDataset
 from coachgan_sb3.gan import ConditionalWGANGP
 
@@ -47,8 +48,7 @@ class TeacherTrainingCallback(BaseCallback):
             ("gradient_steps", gradient_steps),
             ("min_rows", min_rows),
         ):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            check_int(name, value)
         self.teacher, self.train_freq, self.gradient_steps = teacher, train_freq, gradient_steps
         self.min_rows, self.keep, self.recent = min_rows, keep, recent
         self.dataset: ISVDataset | None = None

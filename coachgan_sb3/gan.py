@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from coachgan_envs.checks import check_int
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
 
@@ -55,12 +56,6 @@ class Standardizer(nn.Module):
 def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Tensor:
     """A float32 tensor copy of an array-like (datasets hand out read-only arrays)."""
     return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
-
-
-def _check_positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 class ConditionalWGANGP(nn.Module):
@@ -131,7 +126,7 @@ class ConditionalWGANGP(nn.Module):
             ("n_critic", n_critic),
             ("batch_size", batch_size),
         ):
-            _check_positive_int(name, value)
+            check_int(name, value)
         if not math.isfinite(gp_weight) or gp_weight < 0:
             raise ValueError(f"gp_weight must be finite and >= 0, got {gp_weight!r}")
         if not math.isfinite(learning_rate) or learning_rate <= 0:
@@ -320,7 +315,7 @@ class ConditionalWGANGP(nn.Module):
             )
         if c_all.shape[0] < 2 or not (torch.isfinite(c_all).all() and torch.isfinite(x_all).all()):
             raise ValueError("conditions and samples must hold at least 2 finite rows")
-        _check_positive_int("n_steps", n_steps)
+        check_int("n_steps", n_steps)
         with torch.no_grad():
             if not self.fitted:
                 self.condition_norm.fit(c_all)

@@ -14,26 +14,6 @@ import numpy as np
 RENDER_MODES = ("human", "rgb_array")
 
 
-def check_number(name: str, value: Any, *, low: float | None = None, strict: bool = False) -> float:
-    """``value`` as a finite float, at least ``low`` (above it if ``strict``); else a
-    ``ValueError`` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if low is not None and (value <= low if strict else value < low):
-        raise ValueError(f"{name} must be {'>' if strict else '>='} {low}, got {value!r}")
-    return value
-
-
-def check_int(name: str, value: Any, minimum: int = 1) -> int:
-    """``value`` as an int of at least ``minimum``; else a ``ValueError`` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def check_render_mode(render_mode: str | None) -> str | None:
     if render_mode is not None and render_mode not in RENDER_MODES:
         raise ValueError(

@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numpy as np
-
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int
 
 #: Links of Gymnasium's reacher: two of 0.1 m, 0.2 m in all.
 REACHER_TOTAL_LENGTH = 0.2
@@ -56,9 +55,7 @@ def reacher_arm(
         ValueError: naming the argument, for a bad ``n_links`` or a ``link_lengths`` of the
             wrong length (and, from :class:`ArmSpec`, for bad lengths, offset or limits).
     """
-    if isinstance(n_links, bool) or not isinstance(n_links, int | np.integer) or n_links < 1:
-        raise ValueError(f"n_links must be an integer >= 1, got {n_links!r}")
-    n = int(n_links)
+    n = check_int("n_links", n_links)
     if link_lengths is None:
         link_lengths = (REACHER_TOTAL_LENGTH / n,) * n
     elif len(link_lengths) != n:

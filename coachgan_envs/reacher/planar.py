@@ -12,11 +12,10 @@ import numpy as np
 from gymnasium import spaces, utils
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int, check_number
 from coachgan_envs.reacher.common import (
     RENDER_MODES,
     check_action,
-    check_int,
-    check_number,
     check_render_mode,
     make_renderer,
     warn_no_render_mode,

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from coachgan_envs.checks import check_int
+
 #: Names of the entries of a launch condition vector, the condition ``c`` of CoachGAN.
 CONDITION_NAMES = ("launch_x", "launch_y", "launch_vx", "launch_vy", "target_height")
 
@@ -71,10 +73,7 @@ class Court:
             value = getattr(self, name)
             if not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
                 raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
-        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int | np.integer):
-            raise ValueError(f"physics substeps must be an integer >= 1, got {self.substeps!r}")
-        if self.substeps < 1:
-            raise ValueError(f"physics substeps must be an integer >= 1, got {self.substeps}")
+        check_int("physics substeps", self.substeps)
 
     @property
     def substep_dt(self) -> float:

@@ -13,6 +13,7 @@ import pymunk
 from gymnasium import spaces
 
 from coachgan_envs.arm import DEFAULT_BAT_LENGTH, ArmSpec
+from coachgan_envs.checks import check_int, check_number
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
 
 # Collision types of the pymunk shapes.
@@ -152,8 +153,7 @@ class Tennis2DEnv(gym.Env):
         reset_noise_scale: float = 0.05,
         physics_substeps: int = 5,
     ) -> None:
-        if isinstance(n_joints, bool) or not isinstance(n_joints, int | np.integer) or n_joints < 1:
-            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
+        check_int("n_joints", n_joints)
         if link_lengths is not None and len(link_lengths) != n_joints:
             raise ValueError(
                 f"link_lengths must have one entry per joint (n_joints={n_joints}), "
@@ -174,14 +174,8 @@ class Tennis2DEnv(gym.Env):
             "contact_bonus": contact_bonus,
             "reset_noise_scale": reset_noise_scale,
         }.items():
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if not isinstance(max_joint_speed, int | float) or not 0 < max_joint_speed < math.inf:
-            raise ValueError(
-                f"max_joint_speed must be a finite number > 0, got {max_joint_speed!r}"
-            )
+            check_number(name, value, low=0.0)
+        check_number("max_joint_speed", max_joint_speed, low=0.0, strict=True)
 
         if link_lengths is None:
             self.arm = ArmSpec.default(int(n_joints), bat_length=bat_length)

@@ -14,6 +14,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.gan import ConditionalWGANGP
 from coachgan_sb3.isv import AnalyticFK
@@ -101,8 +102,7 @@ class CoachGANStudent(BaseAlgorithm):
         if isinstance(learning_rate, float | int) and not learning_rate > 0:
             raise ValueError(f"learning_rate must be > 0, got {learning_rate!r}")
         for name, value in (("batch_size", batch_size), ("n_conditions", n_conditions)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            check_int(name, value)
         if teacher is not None and not isinstance(teacher, ConditionalWGANGP):
             raise TypeError(f"teacher must be a ConditionalWGANGP, got {type(teacher).__name__}")
         if not (isinstance(isv_map, nn.Module) or isv_map == "analytic"):
