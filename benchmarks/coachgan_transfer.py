@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import platform
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -122,6 +124,15 @@ def timed(fn, *args, **kwargs) -> tuple[Any, float]:
     return result, time.perf_counter() - start
 
 
+def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
+    """``model.fit(*args, **kwargs)`` in a worker process (the second core) after seeding torch
+    with ``torch_seed``; returns the fitted model, what ``fit`` returned and its seconds."""
+    torch.set_num_threads(1)
+    torch.manual_seed(torch_seed)
+    result, seconds = timed(model.fit, *args, **kwargs)
+    return model, result, seconds
+
+
 def fake_expert_poses(teacher: ConditionalWGANGP, arm: ArmSpec, conditions: np.ndarray, seed: int):
     """Poses of the expert's arm that put its bat where the fake expert generator says."""
     gen = torch.Generator().manual_seed(seed)
@@ -149,7 +160,11 @@ def score_poses(name, arm, env, poses, held) -> dict[str, float]:
     }
 
 
-def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple[dict, dict]:
+def run_seed(
+    seed: int, preset: Preset, progress: bool, log, out: Path, worker: ProcessPoolExecutor
+) -> tuple[dict, dict]:
+    """One seed of the study; the fits that do not wait on each other share the two cores: the
+    learned kinematics (in ``worker``) with the expert, the rebound teacher with the teacher."""
     torch.manual_seed(seed)
     held = LaunchRanges().sample(np.random.default_rng(HELD_OUT_SEED), preset.held_out)
     arm4, arm5 = ArmSpec.default(EXPERT_JOINTS), ArmSpec.default(STUDENT_JOINTS)
@@ -157,6 +172,8 @@ def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple
     env5 = Tennis2DEnv(n_joints=STUDENT_JOINTS, control="pose")
     results, seconds, extra = {}, {}, {}
 
+    # Needs nothing but the student's arm, so it learns while the expert does
+    learned_fk_job = worker.submit(fit_in_worker, LearnedFK(arm5), seed, seed=seed)
     log(f"[seed {seed}] expert: PPO, {preset.expert_steps} steps")
     expert, seconds["expert"] = timed(
         train_expert, preset.expert_steps, seed=seed, n_joints=EXPERT_JOINTS, progress_bar=progress
@@ -180,15 +197,7 @@ def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple
     expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
     dataset.save(artifacts / "isv_dataset.npz")
 
-    log(f"[seed {seed}] teacher: {preset.teacher_steps} steps on {len(data)} contacts")
-    teacher = ConditionalWGANGP(5, 2)
-    _, seconds["teacher"] = timed(
-        teacher.fit, data.condition, data.bat_position, preset.teacher_steps
-    )
-    extra["teacher_calibration"] = teacher.calibration
-    teacher.save(artifacts / "teacher.pt")
-
-    log(f"[seed {seed}] rebound predictor and rebound teacher")
+    log(f"[seed {seed}] rebound predictor")
     rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
     predictor = ReboundPredictor()
     extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
@@ -198,14 +207,26 @@ def run_seed(seed: int, preset: Preset, progress: bool, log, out: Path) -> tuple
         rebounds.rebound_velocity,
         seed=seed,
     )
-    rebound_teacher = ConditionalWGANGP(5, 2, isv_transform=predictor)
-    _, seconds["rebound_teacher"] = timed(
-        rebound_teacher.fit, rebounds.condition, rebounds.bat_position, preset.teacher_steps
-    )
-    rebound_teacher.save(artifacts / "rebound_teacher.pt")
 
-    learned_fk = LearnedFK(arm5)
-    extra["learned_fk_error_m"], seconds["learned_fk"] = timed(learned_fk.fit, seed=seed)
+    log(f"[seed {seed}] teacher and rebound teacher: {preset.teacher_steps} steps each")
+    rebound_job = worker.submit(
+        fit_in_worker,
+        ConditionalWGANGP(5, 2, isv_transform=predictor),
+        seed + 1,
+        rebounds.condition,
+        rebounds.bat_position,
+        preset.teacher_steps,
+    )
+    torch.manual_seed(seed)
+    teacher = ConditionalWGANGP(5, 2)
+    _, seconds["teacher"] = timed(
+        teacher.fit, data.condition, data.bat_position, preset.teacher_steps
+    )
+    extra["teacher_calibration"] = teacher.calibration
+    teacher.save(artifacts / "teacher.pt")
+    rebound_teacher, _, seconds["rebound_teacher"] = rebound_job.result()
+    rebound_teacher.save(artifacts / "rebound_teacher.pt")
+    learned_fk, extra["learned_fk_error_m"], seconds["learned_fk"] = learned_fk_job.result()
 
     def student(teacher, isv_map, loss="wgan"):
         return CoachGANStudent(
@@ -418,10 +439,12 @@ def main() -> None:
         log_file.flush()
 
     per_seed, figures = [], None
-    for seed in range(preset.seeds):
-        result, figs = run_seed(seed, preset, not args.no_progress, log, args.out)
-        per_seed.append(result)
-        figures = figures or figs
+    # One worker process: the second of the two cores this study is sized for
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as worker:
+        for seed in range(preset.seeds):
+            result, figs = run_seed(seed, preset, not args.no_progress, log, args.out, worker)
+            per_seed.append(result)
+            figures = figures or figs
     summary = aggregate(per_seed)
     payload = {
         "command": f"python benchmarks/coachgan_transfer.py --out {args.out} --preset {args.preset}"
