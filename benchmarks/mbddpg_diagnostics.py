@@ -1,0 +1,114 @@
+"""Where ModelBasedDDPG goes wrong on an env: every ``--every`` env steps, play
+``--episodes`` deterministic episodes and print, on the states the actor visits,
+
+- the mean return,
+- the mean |action| and the fraction of saturated actions,
+- G's one-step error relative to the true change of state (mean over the dimensions that
+  change),
+- the reward model's squared error against the env's rewards (and their variance),
+- the critic V(s) against the discounted Monte-Carlo return from s.
+
+A critic far above the Monte-Carlo return on these states means the actor found states where
+V extrapolates high. Same settings as ``mbddpg_vs_ddpg.py``::
+
+    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 --steps 8000
+    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 --mbddpg-kwargs '{"gradient_steps": 1}'
+"""
+
+import argparse
+import json
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from mbddpg_vs_ddpg import ENVS, MBDDPG_KWARGS, algorithm_kwargs
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise
+
+from coachgan_sb3.mbddpg import ModelBasedDDPG
+
+
+class Diagnostics(BaseCallback):
+    def __init__(self, env: gym.Env, every: int, episodes: int, seed: int) -> None:
+        super().__init__()
+        self.env, self.every, self.episodes, self.seed = env, every, episodes, seed
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.every == 0:
+            print(self.diagnose(), flush=True)
+        return True
+
+    def diagnose(self) -> str:
+        model = self.model
+        obs, actions, next_obs, rewards, returns, mc = [], [], [], [], [], []
+        for episode in range(self.episodes):
+            o, _ = self.env.reset(seed=self.seed + self.num_timesteps + episode)
+            episode_rewards, done = [], False
+            while not done:
+                a, _ = model.predict(o, deterministic=True)
+                n, r, terminated, truncated, _ = self.env.step(a)
+                obs.append(o)
+                actions.append(a)
+                next_obs.append(n)
+                episode_rewards.append(r)
+                o, done = n, terminated or truncated
+            g, discounted = 0.0, []
+            for r in reversed(episode_rewards):
+                g = r + model.gamma * g
+                discounted.append(g)
+            mc.extend(reversed(discounted))
+            rewards.extend(episode_rewards)
+            returns.append(sum(episode_rewards))
+
+        def tensor(x: list) -> th.Tensor:
+            return th.as_tensor(np.array(x), dtype=th.float32)
+
+        s, a, s2, r = tensor(obs), tensor(actions), tensor(next_obs), tensor(rewards)
+        with th.no_grad():
+            true_delta = s2 - s
+            moving = true_delta.abs().amax(0) > 0
+            error = ((model.dynamics.predict_next_obs(s, a) - s2) ** 2).mean(0)
+            relative = (error[moving] / (true_delta[:, moving] ** 2).mean(0)).mean()
+            inputs = th.cat([model.dynamics.normalize_obs(s), a], dim=1)
+            reward_error = ((model.reward_model(inputs).squeeze(-1) - r) ** 2).mean()
+            value = model.critic(s).mean()
+        return (
+            f"step {self.num_timesteps}: return {np.mean(returns):.2f}, "
+            f"|a| {a.abs().mean():.2f} (saturated {(a.abs() > 0.99).float().mean():.2f}), "
+            f"G relative error {relative:.3f}, reward error {reward_error:.4f} "
+            f"(variance {r.var():.4f}), V {value:.2f} vs Monte-Carlo {np.mean(mc):.2f}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="Reacher-v5", choices=list(ENVS))
+    parser.add_argument("--steps", type=int, default=8000)
+    parser.add_argument("--every", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--mbddpg-kwargs", type=json.loads, default={})
+    args = parser.parse_args()
+
+    th.set_num_threads(1)
+    config = ENVS[args.env]
+    gym_id = config.gym_id or args.env
+    env = make_vec_env(gym_id, n_envs=1, seed=args.seed, env_kwargs=config.make_kwargs)
+    n = env.action_space.shape[0]
+    kwargs = algorithm_kwargs(
+        "ModelBasedDDPG", config.common, {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
+    )
+    model = ModelBasedDDPG(
+        "MlpPolicy",
+        env,
+        **kwargs,
+        action_noise=NormalActionNoise(np.zeros(n), config.action_noise_std * np.ones(n)),
+        seed=args.seed,
+    )
+    eval_env = gym.make(gym_id, **config.make_kwargs)
+    model.learn(args.steps, callback=Diagnostics(eval_env, args.every, args.episodes, 10_000))
+
+
+if __name__ == "__main__":
+    main()
