@@ -16,8 +16,8 @@ held, ball flown (paper Figure 11); the balls are then played out for the wall a
 Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
 ``OUT/fig8_solutions.png`` and ``OUT/fig11_interception.png``. Usage::
 
-    python benchmarks/coachgan_transfer.py --out runs/transfer            # small, ~13 min
-    python benchmarks/coachgan_transfer.py --out runs/study --preset full  # 3 seeds
+    python benchmarks/coachgan_transfer.py --out runs/transfer            # small, ~10 min
+    python benchmarks/coachgan_transfer.py --out runs/study --preset full  # 3 seeds, ~50 min
 """
 
 from __future__ import annotations
