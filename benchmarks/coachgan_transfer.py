@@ -208,7 +208,7 @@ def run_seed(
         seed=seed,
     )
 
-    log(f"[seed {seed}] teacher and rebound teacher: {preset.teacher_steps} steps each")
+    log(f"[seed {seed}] teachers: {preset.teacher_steps} steps each on {len(data)} contacts")
     rebound_job = worker.submit(
         fit_in_worker,
         ConditionalWGANGP(5, 2, isv_transform=predictor),
