@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from coachgan_envs.checks import check_int
+from coachgan_envs.checks import check_int, check_number
 
 #: Total length of the links (without the bat) of a default arm, whatever its joint count.
 DEFAULT_LINK_REACH = 1.5
@@ -94,10 +94,8 @@ class ArmSpec:
         # Arrays cached for link_frames, which runs in every env step.
         object.__setattr__(self, "_lengths_xy", np.repeat(np.array(lengths)[:, None], 2, axis=1))
         for name in ("bat_length", "link_radius", "bat_radius"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            value = check_number(name, getattr(self, name), low=0.0, strict=True)
+            object.__setattr__(self, name, value)
         object.__setattr__(self, "base", _as_float_tuple("base", self.base, length=2))
         object.__setattr__(self, "_base", np.array(self.base))
 

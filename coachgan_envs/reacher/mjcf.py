@@ -15,7 +15,7 @@ import math
 from collections.abc import Sequence
 
 from coachgan_envs.arm import ArmSpec
-from coachgan_envs.checks import check_int
+from coachgan_envs.checks import check_int, check_number
 
 #: Links of Gymnasium's reacher: two of 0.1 m, 0.2 m in all.
 REACHER_TOTAL_LENGTH = 0.2
@@ -69,15 +69,10 @@ def reacher_arm(
     scale = sum(ArmSpec(link_lengths=tuple(link_lengths)).link_lengths) / REACHER_TOTAL_LENGTH
     if fingertip_offset is None:
         fingertip_offset = REACHER_FINGERTIP_OFFSET * scale
-    if (
-        isinstance(fingertip_offset, bool)
-        or not isinstance(fingertip_offset, int | float)
-        or not 0 < fingertip_offset < math.inf
-    ):
-        raise ValueError(f"fingertip_offset must be a finite number > 0, got {fingertip_offset!r}")
+    fingertip_offset = check_number("fingertip_offset", fingertip_offset, low=0.0, strict=True)
     return ArmSpec(
         link_lengths=tuple(link_lengths),
-        bat_length=float(fingertip_offset),
+        bat_length=fingertip_offset,
         base=(0.0, 0.0),
         joint_limits=tuple(tuple(p) for p in joint_limits),
         # reacher.xml's capsules and fingertip sphere, scaled with the arm.

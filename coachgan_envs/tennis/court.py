@@ -12,18 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from coachgan_envs.checks import check_int
+from coachgan_envs.checks import check_int, check_number
 
 #: Names of the entries of a launch condition vector, the condition ``c`` of CoachGAN.
 CONDITION_NAMES = ("launch_x", "launch_y", "launch_vx", "launch_vy", "target_height")
-
-
-def _check_positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    if value <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return float(value)
 
 
 def _check_range(name: str, value: Any) -> tuple[float, float]:
@@ -68,7 +60,8 @@ class Court:
 
     def __post_init__(self) -> None:
         for name in ("width", "gravity", "ball_radius", "dt"):
-            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+            value = check_number(name, getattr(self, name), low=0.0, strict=True)
+            object.__setattr__(self, name, value)
         for name in ("ball_elasticity", "bat_elasticity", "wall_elasticity"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
