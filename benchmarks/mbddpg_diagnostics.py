@@ -21,12 +21,8 @@ import json
 import gymnasium as gym
 import numpy as np
 import torch as th
-from mbddpg_vs_ddpg import ENVS, MBDDPG_KWARGS, algorithm_kwargs
+from mbddpg_vs_ddpg import ENVS, MBDDPG_KWARGS, make_model
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.noise import NormalActionNoise
-
-from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 
 class Diagnostics(BaseCallback):
@@ -92,21 +88,10 @@ def main() -> None:
     args = parser.parse_args()
 
     th.set_num_threads(1)
+    mbddpg_kwargs = {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
+    model = make_model(args.env, "ModelBasedDDPG", args.seed, {}, mbddpg_kwargs)
     config = ENVS[args.env]
-    gym_id = config.gym_id or args.env
-    env = make_vec_env(gym_id, n_envs=1, seed=args.seed, env_kwargs=config.make_kwargs)
-    n = env.action_space.shape[0]
-    kwargs = algorithm_kwargs(
-        "ModelBasedDDPG", config.common, {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
-    )
-    model = ModelBasedDDPG(
-        "MlpPolicy",
-        env,
-        **kwargs,
-        action_noise=NormalActionNoise(np.zeros(n), config.action_noise_std * np.ones(n)),
-        seed=args.seed,
-    )
-    eval_env = gym.make(gym_id, **config.make_kwargs)
+    eval_env = gym.make(config.gym_id or args.env, **config.make_kwargs)
     model.learn(args.steps, callback=Diagnostics(eval_env, args.every, args.episodes, 10_000))
 
 

@@ -152,6 +152,22 @@ def algorithm_kwargs(
     return kwargs
 
 
+def make_model(
+    env_id: str,
+    algo: str,
+    seed: int,
+    common_kwargs: dict[str, Any],
+    mbddpg_kwargs: dict[str, Any],
+) -> BaseAlgorithm:
+    """``algo`` on one ``env_id`` env with the matched settings and Gaussian action noise."""
+    config = ENVS[env_id]
+    env = make_vec_env(config.gym_id or env_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
+    n_actions = env.action_space.shape[0]
+    noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
+    kwargs = algorithm_kwargs(algo, {**config.common, **common_kwargs}, mbddpg_kwargs)
+    return ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
+
+
 def run(
     env_id: str,
     algo: str,
@@ -164,13 +180,10 @@ def run(
     mbddpg_kwargs: dict[str, Any],
 ) -> dict[str, Any]:
     config = ENVS[env_id]
-    gym_id = config.gym_id or env_id
-    env = make_vec_env(gym_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
-    eval_env = make_vec_env(gym_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs)
-    n_actions = env.action_space.shape[0]
-    noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    kwargs = algorithm_kwargs(algo, {**config.common, **common_kwargs}, mbddpg_kwargs)
-    model = ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
+    model = make_model(env_id, algo, seed, common_kwargs, mbddpg_kwargs)
+    eval_env = make_vec_env(
+        config.gym_id or env_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs
+    )
     recorder = EvalRecorder(eval_env, eval_freq, eval_episodes, config.threshold, stop)
     model.learn(steps, callback=recorder)
     reached = [s for s, ret in recorder.curve if ret >= config.threshold]
