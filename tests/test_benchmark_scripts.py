@@ -1,13 +1,8 @@
 """The study scripts run end to end on tiny settings and write what they promise (slow)."""
 
-import json
-import subprocess
-import sys
-from pathlib import Path
-
 import pytest
+from helpers import run_benchmark
 
-ROOT = Path(__file__).resolve().parents[1]
 MODELS = (
     "expert",
     "untrained_student",
@@ -20,20 +15,7 @@ MODELS = (
 
 @pytest.mark.slow
 def test_coachgan_transfer_smoke(tmp_path):
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "coachgan_transfer.py"),
-            "--out",
-            str(tmp_path),
-            "--preset",
-            "smoke",
-            "--no-progress",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    results = json.loads((tmp_path / "results.json").read_text())
+    results = run_benchmark("coachgan_transfer.py", tmp_path, "--preset", "smoke", "--no-progress")
     for name in MODELS:
         for key in ("interception", "train_seconds"):
             stats = results[name][key]
@@ -51,22 +33,8 @@ def test_coachgan_transfer_smoke(tmp_path):
 
 @pytest.mark.slow
 def test_coachgan_reacher_smoke(tmp_path):
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "coachgan_reacher.py"),
-            "--out",
-            str(tmp_path),
-            "--preset",
-            "smoke",
-            # A barely trained expert ends few episodes at the goal, but passes some.
-            "--isv",
-            "first",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    results = json.loads((tmp_path / "results.json").read_text())
+    # A barely trained expert ends few episodes at the goal, but passes some: --isv first
+    results = run_benchmark("coachgan_reacher.py", tmp_path, "--preset", "smoke", "--isv", "first")
     for name in (
         "expert",
         "untrained_student_3_links",

@@ -2,16 +2,14 @@
 promises; its callback stops at solved, max episodes and max minutes (slow)."""
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from helpers import BENCHMARKS, run_benchmark
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "benchmarks" / "mbddpg_unity_reacher.py"
 # Tiny networks, buffer and warm-up, and 50-step episodes: seconds, not hours
 TINY = [
     "--arms",
@@ -46,12 +44,7 @@ KEYS = {
 
 
 def run_script(out: Path, *args: str) -> dict:
-    subprocess.run(
-        [sys.executable, str(SCRIPT), "--out", str(out), *TINY, *args],
-        check=True,
-        capture_output=True,
-    )
-    return json.loads((out / "results.json").read_text())
+    return run_benchmark("mbddpg_unity_reacher.py", out, *TINY, *args)
 
 
 @pytest.mark.slow
@@ -82,7 +75,7 @@ def test_mbddpg_unity_reacher_smoke(tmp_path):
 
 @pytest.mark.slow
 def test_unity_score_callback_stops_when_solved():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path.insert(0, str(BENCHMARKS))
     from mbddpg_unity_reacher import UnityScoreCallback
 
     callback = UnityScoreCallback(arms=2, max_episodes=1000, max_seconds=3600.0, label="test")

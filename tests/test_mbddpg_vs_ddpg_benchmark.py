@@ -2,12 +2,8 @@
 writes the results the issue asks for."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "benchmarks" / "mbddpg_vs_ddpg.py"
+from helpers import run_benchmark
 
 
 def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
@@ -18,35 +14,28 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         "policy_kwargs": {"net_arch": [16]},
     }
     mbddpg = {"model_warmup_steps": 5, "policy_kwargs": {"model_net_arch": [16]}}
-    subprocess.run(
-        [
-            sys.executable,
-            str(SCRIPT),
-            "--envs",
-            "PlanarReacher-v0-3links",
-            "--algos",
-            "ModelBasedDDPG",
-            "DDPG",
-            "--seeds",
-            "0",
-            "1",
-            "--steps",
-            "60",
-            "--eval-freq",
-            "30",
-            "--eval-episodes",
-            "1",
-            "--common-kwargs",
-            json.dumps(common),
-            "--mbddpg-kwargs",
-            json.dumps(mbddpg),
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
+    results = run_benchmark(
+        "mbddpg_vs_ddpg.py",
+        tmp_path,
+        "--envs",
+        "PlanarReacher-v0-3links",
+        "--algos",
+        "ModelBasedDDPG",
+        "DDPG",
+        "--seeds",
+        "0",
+        "1",
+        "--steps",
+        "60",
+        "--eval-freq",
+        "30",
+        "--eval-episodes",
+        "1",
+        "--common-kwargs",
+        json.dumps(common),
+        "--mbddpg-kwargs",
+        json.dumps(mbddpg),
     )
-    results = json.loads((tmp_path / "results.json").read_text())
     assert set(results) == {"PlanarReacher-v0-3links"}
     per_algo = results["PlanarReacher-v0-3links"]
     assert set(per_algo) == {"ModelBasedDDPG", "DDPG"}
