@@ -21,7 +21,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import torch as th
-from mbddpg_vs_ddpg import ENVS, MBDDPG_KWARGS, make_model
+from mbddpg_vs_ddpg import ENVS, make_model
 from stable_baselines3.common.callbacks import BaseCallback
 
 
@@ -88,8 +88,7 @@ def main() -> None:
     args = parser.parse_args()
 
     th.set_num_threads(1)
-    mbddpg_kwargs = {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
-    model = make_model(args.env, "ModelBasedDDPG", args.seed, {}, mbddpg_kwargs)
+    model = make_model(args.env, "ModelBasedDDPG", args.seed, {}, args.mbddpg_kwargs)
     config = ENVS[args.env]
     eval_env = gym.make(config.gym_id or args.env, **config.make_kwargs)
     model.learn(args.steps, callback=Diagnostics(eval_env, args.every, args.episodes, 10_000))

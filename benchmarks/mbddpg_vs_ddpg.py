@@ -55,6 +55,7 @@ class EnvConfig:
     action_noise_std: float = 0.1
     make_kwargs: dict[str, Any] = field(default_factory=dict)  # for gym.make
     gym_id: str | None = None  # the registered id, where the benchmark's name is not it
+    mbddpg: dict[str, Any] = field(default_factory=dict)  # this env's MBDDPG_KWARGS changes
 
 
 COMMON = dict(
@@ -68,10 +69,16 @@ COMMON = dict(
     policy_kwargs=dict(net_arch=[400, 300]),
 )
 
+# On the reachers: one actor-critic update per env step and the models updated at each (one
+# seed of diagnostics, mbddpg_diagnostics.py; see RESULTS.md)
+REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1)
+
 ENVS: dict[str, EnvConfig] = {
     # rl-baselines3-zoo's Pendulum settings (gamma 0.98, noise 0.1), with a shorter warm-up
     "Pendulum-v1": EnvConfig(threshold=-200.0, steps=20_000, common=dict(COMMON, gamma=0.98)),
-    "Reacher-v5": EnvConfig(threshold=-5.0, steps=50_000, common=dict(COMMON, gamma=0.98)),
+    "Reacher-v5": EnvConfig(
+        threshold=-5.0, steps=50_000, common=dict(COMMON, gamma=0.98), mbddpg=REACHER_MBDDPG
+    ),
     # This package's reacher with two links is Reacher-v5 (bit for bit); with three it has the
     # same reward and 0.2 m of arm, one more joint to coordinate and one more torque to pay for.
     "PlanarReacher-v0-3links": EnvConfig(
@@ -80,17 +87,21 @@ ENVS: dict[str, EnvConfig] = {
         common=dict(COMMON, gamma=0.98),
         make_kwargs=dict(n_links=3),
         gym_id="PlanarReacher-v0",
+        mbddpg=REACHER_MBDDPG,
     ),
 }
 
 # ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
-# env step, G/r/D_m updated every other env step, 300 model updates before the first actor update.
+# env step, G/r/D_m updated every other env step, 300 model updates before the first actor
+# update, and the critic's target corrected to the actor's action (without it V drifts far above
+# the returns on the reachers). ``EnvConfig.mbddpg`` changes them per env.
 MBDDPG_KWARGS: dict[str, Any] = dict(
     gradient_steps=2,
     model_train_freq=4,
     model_warmup_steps=300,
     adversarial_weight=0.1,
     transition_critic_steps=1,
+    policy_correction=True,
     policy_kwargs=dict(model_net_arch=[128, 128]),
 )
 
@@ -152,6 +163,12 @@ def algorithm_kwargs(
     return kwargs
 
 
+def mbddpg_settings(env_id: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """ModelBasedDDPG's settings on ``env_id``: ``MBDDPG_KWARGS``, the env's changes, then
+    ``overrides`` (``--mbddpg-kwargs``)."""
+    return {**MBDDPG_KWARGS, **ENVS[env_id].mbddpg, **overrides}
+
+
 def make_model(
     env_id: str,
     algo: str,
@@ -159,12 +176,15 @@ def make_model(
     common_kwargs: dict[str, Any],
     mbddpg_kwargs: dict[str, Any],
 ) -> BaseAlgorithm:
-    """``algo`` on one ``env_id`` env with the matched settings and Gaussian action noise."""
+    """``algo`` on one ``env_id`` env with the matched settings and Gaussian action noise
+    (``mbddpg_kwargs``: the ``--mbddpg-kwargs`` overrides of :func:`mbddpg_settings`)."""
     config = ENVS[env_id]
     env = make_vec_env(config.gym_id or env_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
     n_actions = env.action_space.shape[0]
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    kwargs = algorithm_kwargs(algo, {**config.common, **common_kwargs}, mbddpg_kwargs)
+    kwargs = algorithm_kwargs(
+        algo, {**config.common, **common_kwargs}, mbddpg_settings(env_id, mbddpg_kwargs)
+    )
     return ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
 
 
@@ -266,13 +286,16 @@ def main() -> None:
         help="JSON overriding the matched settings of every algorithm, e.g. '{\"gamma\": 0.99}'",
     )
     parser.add_argument(
-        "--mbddpg-kwargs", type=json.loads, default={}, help="JSON overriding MBDDPG_KWARGS"
+        "--mbddpg-kwargs",
+        type=json.loads,
+        default={},
+        help="JSON overriding ModelBasedDDPG's settings on every env",
     )
     parser.add_argument("--out", type=Path, help="directory for results.json and the plots")
     args = parser.parse_args()
 
     th.set_num_threads(1)
-    mbddpg_kwargs = {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
+    mbddpg_kwargs = {env_id: mbddpg_settings(env_id, args.mbddpg_kwargs) for env_id in args.envs}
     results: dict[str, dict[str, dict[str, list]]] = {}
     curves: dict[str, dict[str, list]] = {}
     for env_id in args.envs:
@@ -294,7 +317,7 @@ def main() -> None:
                     args.eval_episodes,
                     args.stop_at_threshold,
                     args.common_kwargs,
-                    mbddpg_kwargs,
+                    args.mbddpg_kwargs,
                 )
                 print(
                     f"{env_id} {algo} seed {seed}: threshold at {out['steps_to_threshold']}, "
@@ -316,7 +339,7 @@ def write_outputs(
     results: dict[str, dict[str, dict[str, list]]],
     curves: dict[str, dict[str, list]],
     common_kwargs: dict[str, Any],
-    mbddpg_kwargs: dict[str, Any],
+    mbddpg_kwargs: dict[str, dict[str, Any]],
 ) -> None:
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "results.json", results)
@@ -325,7 +348,7 @@ def write_outputs(
         {
             "command": sys.argv,
             "common_kwargs": common_kwargs,
-            "mbddpg_kwargs": mbddpg_kwargs,
+            "mbddpg_kwargs": mbddpg_kwargs,  # per env
             "curves": curves,
         },
     )

@@ -111,6 +111,29 @@ def test_actor_gradient_flows_through_the_model():
     assert actions.grad is not None and actions.grad.abs().sum() > 0
 
 
+def test_policy_correction_prices_the_actors_action_with_the_model():
+    model = make_model(policy_correction=True)
+    model.learn(150)
+    assert np.isfinite(model.logger.name_to_value["train/policy_correction"])
+    obs = th.as_tensor(model.replay_buffer.observations[:64, 0])
+    replayed = th.as_tensor(model.replay_buffer.actions[:64, 0])
+    with th.no_grad():
+        own = model.actor(obs)
+        correction = model.policy_correction_term(obs, replayed)
+        # Q(s, pi(s)) - Q(s, a), with the model's Q(s, a) = r(s, a) + gamma V_target(G(s, a))
+        expected = model.model_return(obs, own, model.critic_target) - model.model_return(
+            obs, replayed, model.critic_target
+        )
+        th.testing.assert_close(correction, expected)
+        assert correction.abs().mean() > 0
+        # Nothing to correct where the buffer holds the actor's own action
+        assert th.count_nonzero(model.policy_correction_term(obs, own)) == 0
+    # Without the option the critic's target is the real transition's alone
+    plain = make_model()
+    plain.learn(150)
+    assert "train/policy_correction" not in plain.logger.name_to_value
+
+
 def test_adversarial_weight_zero_builds_no_transition_critic():
     model = make_model(adversarial_weight=0.0)
     model.learn(150)
@@ -176,6 +199,8 @@ def test_bad_arguments():
         make_model(model_learning_rate=0.0)
     with pytest.raises(ValueError, match="adversarial_weight"):
         make_model(adversarial_weight=-1.0)
+    with pytest.raises(ValueError, match="policy_correction"):
+        make_model(policy_correction="yes")
     with pytest.raises(ValueError, match="demo_reward"):
         make_model(demo_reward="multiply")
     with pytest.raises(ValueError, match=r"action space.*Discrete"):

@@ -46,7 +46,12 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         # A random 3-link arm's 50-step return is far below the -5 threshold
         assert res["steps_to_threshold"] == [None, None]
     curves = json.loads((tmp_path / "curves.json").read_text())
-    assert curves["mbddpg_kwargs"]["model_warmup_steps"] == 5
+    # The benchmark's settings, the reachers' changes to them, then the command line's
+    settings = curves["mbddpg_kwargs"]["PlanarReacher-v0-3links"]
+    assert settings["model_warmup_steps"] == 5 and settings["policy_kwargs"] == {
+        "model_net_arch": [16]
+    }
+    assert settings["gradient_steps"] == 1 and settings["policy_correction"] is True
     for runs in curves["curves"]["PlanarReacher-v0-3links"].values():
         assert [[step for step, _ in curve] for curve in runs] == [[30, 60], [30, 60]]
         assert all(ret < 0 for curve in runs for _, ret in curve)

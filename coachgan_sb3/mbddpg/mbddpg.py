@@ -107,7 +107,10 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
       values states under the replayed behaviour; the actor improves on it one model step
       ahead). ``done`` excludes time-limit truncations, as in SB3
       (``handle_timeout_termination=True`` in the replay buffer, the default; pass
-      ``replay_buffer_kwargs`` to change it).
+      ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
+      gets Q(s, pi(s)) - Q(s, a) from the model (see the parameter), so that V values the
+      current actor: on the reachers the uncorrected V drifts far above the returns on the
+      states the actor visits, and the actor then steers G to where V is wrong.
     - Actor: maximises r(s, pi(s)) + gamma * V(G(s, pi(s))), the gradient passing through G and r
       (whose parameters are frozen for this step), then V_target is polyak-updated.
 
@@ -154,6 +157,11 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         the actor does not start by following the gradient of an untrained model
     :param adversarial_weight: Weight of the WGAN generator loss in G's loss; ``0`` turns the
         adversarial stream off (no D_m is built or trained)
+    :param policy_correction: Correct the critic's target from the replayed action a to the
+        actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the model's
+        Q(s, a) = r(s, a) + gamma * V_target(G(s, a)). V then values the current actor rather
+        than the mixture of past behaviours in the buffer, while the real reward and next
+        state stay in the target (the model only prices the change of action)
     :param transition_critic_steps: D_m updates per model update (WGAN-GP's several critic steps)
     :param gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L
     :param demonstrations: Expert observations for the learned reward: an array of shape
@@ -205,6 +213,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         model_train_freq: int = 1,
         model_warmup_steps: int = 200,
         adversarial_weight: float = 0.1,
+        policy_correction: bool = False,
         transition_critic_steps: int = 2,
         gradient_penalty_weight: float = 10.0,
         demonstrations: np.ndarray | str | pathlib.Path | None = None,
@@ -237,6 +246,8 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         ):
             if not value >= 0:
                 raise ValueError(f"{name} must be >= 0, got {value}")
+        if not isinstance(policy_correction, bool):
+            raise ValueError(f"policy_correction must be True or False, got {policy_correction!r}")
         if not 0 < tau <= 1:
             raise ValueError(f"tau must be in (0, 1], got {tau}")
         if not 0 <= gamma <= 1:
@@ -289,6 +300,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         self.model_train_freq = model_train_freq
         self.model_warmup_steps = model_warmup_steps
         self.adversarial_weight = adversarial_weight
+        self.policy_correction = policy_correction
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
@@ -355,6 +367,12 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
                 )
                 next_values = self.critic_target(replay_data.next_observations)
                 target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
+                if self.policy_correction:
+                    correction = self.policy_correction_term(
+                        replay_data.observations, replay_data.actions
+                    )
+                    target_values = target_values + correction
+                    losses["policy_correction"].append(correction.abs().mean().item())
             critic_loss = F.mse_loss(self.critic(replay_data.observations), target_values)
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
@@ -422,14 +440,25 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
             self.dynamics.optimizer.step()
         losses["dynamics_loss"].append(dynamics_loss.item())
 
-    def model_return(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``."""
+    def policy_correction_term(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
+        what the actor's action would have gained over the replayed one."""
+        return self.model_return(obs, self.actor(obs), self.critic_target) - self.model_return(
+            obs, actions, self.critic_target
+        )
+
+    def model_return(
+        self, obs: th.Tensor, actions: th.Tensor, critic: ValueCritic | None = None
+    ) -> th.Tensor:
+        """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``
+        (``critic``: the V to use, the trained one by default)."""
+        critic = self.critic if critic is None else critic
         next_obs = self.dynamics.predict_next_obs(obs, actions)
         rewards = self._demo_rewards(obs, next_obs) if self.demo_discriminator is not None else 0
         if self._uses_reward_model:
             inputs = th.cat([self.dynamics.normalize_obs(obs), actions], dim=1)
             rewards = rewards + self.reward_model(inputs)
-        return rewards + self.gamma * self.critic(next_obs)
+        return rewards + self.gamma * critic(next_obs)
 
     def training_rewards(
         self, obs: th.Tensor, next_obs: th.Tensor, env_rewards: th.Tensor
