@@ -69,9 +69,10 @@ COMMON = dict(
     policy_kwargs=dict(net_arch=[400, 300]),
 )
 
-# On the reachers: one actor-critic update per env step and the models updated at each (one
-# seed of diagnostics, mbddpg_diagnostics.py; see RESULTS.md)
-REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1)
+# On the reachers: one actor-critic update per env step, the models updated at each, and the
+# critic's target corrected to the actor's action (without it V drifts far above the returns on
+# the states the actor visits; see RESULTS.md)
+REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1, policy_correction=True)
 
 ENVS: dict[str, EnvConfig] = {
     # rl-baselines3-zoo's Pendulum settings (gamma 0.98, noise 0.1), with a shorter warm-up
@@ -93,15 +94,13 @@ ENVS: dict[str, EnvConfig] = {
 
 # ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
 # env step, G/r/D_m updated every other env step, 300 model updates before the first actor
-# update, and the critic's target corrected to the actor's action (without it V drifts far above
-# the returns on the reachers). ``EnvConfig.mbddpg`` changes them per env.
+# update. ``EnvConfig.mbddpg`` changes them per env.
 MBDDPG_KWARGS: dict[str, Any] = dict(
     gradient_steps=2,
     model_train_freq=4,
     model_warmup_steps=300,
     adversarial_weight=0.1,
     transition_critic_steps=1,
-    policy_correction=True,
     policy_kwargs=dict(model_net_arch=[128, 128]),
 )
 

@@ -119,7 +119,7 @@ def test_policy_correction_prices_the_actors_action_with_the_model():
     replayed = th.as_tensor(model.replay_buffer.actions[:64, 0])
     with th.no_grad():
         own = model.actor(obs)
-        correction = model.policy_correction_term(obs, replayed)
+        correction = model.policy_correction_term(obs, own, replayed)
         # Q(s, pi(s)) - Q(s, a), with the model's Q(s, a) = r(s, a) + gamma V_target(G(s, a))
         expected = model.model_return(obs, own, model.critic_target) - model.model_return(
             obs, replayed, model.critic_target
@@ -127,7 +127,7 @@ def test_policy_correction_prices_the_actors_action_with_the_model():
         th.testing.assert_close(correction, expected)
         assert correction.abs().mean() > 0
         # Nothing to correct where the buffer holds the actor's own action
-        assert th.count_nonzero(model.policy_correction_term(obs, own)) == 0
+        assert th.count_nonzero(model.policy_correction_term(obs, own, own)) == 0
     # Without the option the critic's target is the real transition's alone
     plain = make_model()
     plain.learn(150)

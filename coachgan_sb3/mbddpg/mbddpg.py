@@ -360,6 +360,8 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
             replay_data = self._sample(batch_size)
             if self._n_updates % self.model_train_freq == 0:
                 self._train_model(replay_data, losses)
+            # The critic's update leaves the actor as it is: one forward serves both updates
+            actions = self.actor(replay_data.observations)
 
             with th.no_grad():
                 rewards = self.training_rewards(
@@ -369,7 +371,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
                 target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
                 if self.policy_correction:
                     correction = self.policy_correction_term(
-                        replay_data.observations, replay_data.actions
+                        replay_data.observations, actions.detach(), replay_data.actions
                     )
                     target_values = target_values + correction
                     losses["policy_correction"].append(correction.abs().mean().item())
@@ -380,7 +382,6 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
 
             # The actor's gradient flows through V, G and r (and L) without changing them
             with frozen(self.critic, self.dynamics, self.reward_model, self.demo_discriminator):
-                actions = self.actor(replay_data.observations)
                 actor_loss = -self.model_return(replay_data.observations, actions).mean()
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
@@ -440,12 +441,17 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
             self.dynamics.optimizer.step()
         losses["dynamics_loss"].append(dynamics_loss.item())
 
-    def policy_correction_term(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def policy_correction_term(
+        self, obs: th.Tensor, own_actions: th.Tensor, replayed_actions: th.Tensor
+    ) -> th.Tensor:
         """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
-        what the actor's action would have gained over the replayed one."""
-        return self.model_return(obs, self.actor(obs), self.critic_target) - self.model_return(
-            obs, actions, self.critic_target
+        what the actor's action (``own_actions``) would have gained over the replayed one."""
+        # One batch of both actions: half the calls of the networks
+        both = self.model_return(
+            obs.repeat(2, 1), th.cat([own_actions, replayed_actions]), self.critic_target
         )
+        own, replayed = both.chunk(2)
+        return own - replayed
 
     def model_return(
         self, obs: th.Tensor, actions: th.Tensor, critic: ValueCritic | None = None
