@@ -9,10 +9,12 @@
 - the critic V(s) against the discounted Monte-Carlo return from s.
 
 A critic far above the Monte-Carlo return on these states means the actor found states where
-V extrapolates high. Same settings as ``mbddpg_vs_ddpg.py``::
+V extrapolates high. Same settings as ``mbddpg_vs_ddpg.py`` (on the reachers, with the critic's
+policy correction; turn it off to see V drift)::
 
     python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 --steps 8000
-    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 --mbddpg-kwargs '{"gradient_steps": 1}'
+    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 \
+        --mbddpg-kwargs '{"policy_correction": false}'
 """
 
 import argparse

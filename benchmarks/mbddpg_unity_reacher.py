@@ -17,14 +17,14 @@ changes a 1000-step, 20-arm task calls for: gamma 0.99 (the usual value for Unit
 0.98 in ``mbddpg_vs_ddpg`` suits 50-200-step episodes), a replay buffer of 1e6 transitions (50
 episodes of 20 arms) and a warm-up of 300 uniformly random steps *per arm* (``learning_starts``
 counts transitions, 20 of them per vectorised step). ``train_freq`` is one vectorised step (one
-step of every arm), with ``gradient_steps`` per vectorised step as in ``mbddpg_vs_ddpg`` (DDPG
-and TD3 1, ModelBasedDDPG its ``MBDDPG_KWARGS``: 2 actor-critic updates, model updates every 4th
-of them, 300 model updates before the first actor update). That is 1 (DDPG) or 2 (ModelBasedDDPG)
-updates per 20 transitions: already more than the "10 updates every 20 steps" (0.5 per
-vectorised step) of the usual Udacity DDPG solutions, and about what a CPU affords: an episode
-is 1000 vectorised steps, so each update per step is 1000 updates per episode (on one loaded
-core, about 45 s per episode for DDPG and 90 s for ModelBasedDDPG; stepping the 20 arms is
-under 2 ms of each step). ``--common-kwargs`` and ``--mbddpg-kwargs`` (JSON) override them.
+step of every arm), with ``gradient_steps`` per vectorised step as in ``mbddpg_vs_ddpg``'s
+reachers: 1 for every algorithm, ModelBasedDDPG with its models updated at each update and the
+critic's policy correction (``MBDDPG_KWARGS`` changed by ``REACHER_MBDDPG``). One update per 20
+transitions is already more than the "10 updates every 20 steps" (0.5 per vectorised step) of
+the usual Udacity DDPG solutions, and about what a CPU affords: an episode is 1000 vectorised
+steps, so each update per step is 1000 updates per episode (stepping the 20 arms is under 2 ms
+of each step; RESULTS.md has the measured seconds per episode). ``--common-kwargs`` and
+``--mbddpg-kwargs`` (JSON) override them.
 
 A run stops at the first of: solved, ``--max-episodes`` episodes, ``--max-minutes`` of
 wall-clock (a partly run episode is then not counted). Writes ``DIR/results.json``, shaped
@@ -64,6 +64,7 @@ from mbddpg_vs_ddpg import (  # noqa: E402
     ALGORITHMS,
     COMMON,
     MBDDPG_KWARGS,
+    REACHER_MBDDPG,
     algorithm_kwargs,
     write_json_atomic,
 )
@@ -246,7 +247,10 @@ def main() -> None:
         help="JSON overriding the matched settings of every algorithm",
     )
     parser.add_argument(
-        "--mbddpg-kwargs", type=json.loads, default={}, help="JSON overriding MBDDPG_KWARGS"
+        "--mbddpg-kwargs",
+        type=json.loads,
+        default={},
+        help="JSON overriding ModelBasedDDPG's settings",
     )
     parser.add_argument("--out", type=Path, required=True, help="directory for the results")
     args = parser.parse_args()
@@ -256,7 +260,7 @@ def main() -> None:
     th.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
     common = {**unity_settings(args.arms), **args.common_kwargs}
-    mbddpg_kwargs = {**MBDDPG_KWARGS, **args.mbddpg_kwargs}
+    mbddpg_kwargs = {**MBDDPG_KWARGS, **REACHER_MBDDPG, **args.mbddpg_kwargs}
     settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
     results: dict[str, dict[str, Any]] = {}
     for algo in args.algos:

@@ -63,7 +63,10 @@ def test_mbddpg_unity_reacher_smoke(tmp_path):
         assert res["moving_average"][1] == pytest.approx(np.mean(res["episode_scores"]))
         assert res["seconds_per_episode"] == pytest.approx(res["seconds"] / 2)
         assert res["seconds_per_step"] > 0
-    assert results["settings"]["algorithms"]["ModelBasedDDPG"]["gradient_steps"] == 2
+    # The reachers' settings of mbddpg_vs_ddpg, under the command line's
+    mbddpg = results["settings"]["algorithms"]["ModelBasedDDPG"]
+    assert mbddpg["gradient_steps"] == 1 and mbddpg["policy_correction"] is True
+    assert mbddpg["model_warmup_steps"] == 5
     assert results["settings"]["algorithms"]["DDPG"]["gradient_steps"] == 1
     assert (tmp_path / "scores.png").stat().st_size > 10_000
 
