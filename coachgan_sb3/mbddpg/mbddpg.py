@@ -109,8 +109,9 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
       (``handle_timeout_termination=True`` in the replay buffer, the default; pass
       ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
       gets Q(s, pi(s)) - Q(s, a) from the model (see the parameter), so that V values the
-      current actor: on the reachers the uncorrected V drifts far above the returns on the
-      states the actor visits, and the actor then steers G to where V is wrong.
+      current actor. On the reachers the uncorrected V is far from the actor's returns on the
+      states it visits (below them, or with 2 updates per env step far above them, the actor
+      then steering G to where V is wrong); corrected it follows them.
     - Actor: maximises r(s, pi(s)) + gamma * V(G(s, pi(s))), the gradient passing through G and r
       (whose parameters are frozen for this step), then V_target is polyak-updated.
 
