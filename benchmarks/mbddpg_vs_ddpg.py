@@ -4,11 +4,12 @@ Every algorithm gets the same learning rate, replay buffer, batch size, warm-up
 (``learning_starts``), discount, polyak coefficient, actor/critic sizes and Gaussian action noise
 (``EnvConfig.common``, overridable with ``--common-kwargs``). DDPG and TD3 make one gradient step
 per env step; ModelBasedDDPG its own number of them plus its model settings (``MBDDPG_KWARGS``,
-overridable with ``--mbddpg-kwargs``), which the seconds-per-step ratio prices in. Each run is
-evaluated every ``--eval-freq`` env steps with deterministic actions; ``steps_to_threshold`` is
-the first evaluation step whose mean return reaches the env's threshold, ``seconds_per_step`` the
-training wall-clock per env step once learning has started (evaluation excluded; torch on one
-thread so the algorithms are timed alike).
+changed per env by ``EnvConfig.mbddpg``, overridable with ``--mbddpg-kwargs``), which the
+seconds-per-step ratio prices in. Each run is evaluated every ``--eval-freq`` env steps with
+deterministic actions; ``steps_to_threshold`` is the first evaluation step whose mean return
+reaches the env's threshold, ``seconds_per_step`` the training wall-clock per env step once
+learning has started (evaluation excluded; torch on one thread so the algorithms are timed
+alike).
 
 Writes ``DIR/results.json`` shaped ``{env_id: {algorithm: {"steps_to_threshold": [per seed, null if
 never], "seconds_per_step": [per seed]}}}``, ``DIR/curves.json`` (the evaluations) and
@@ -70,8 +71,8 @@ COMMON = dict(
 )
 
 # On the reachers: one actor-critic update per env step, the models updated at each, and the
-# critic's target corrected to the actor's action (without it V drifts far above the returns on
-# the states the actor visits; see RESULTS.md)
+# critic's target corrected to the actor's action (without it V does not follow the actor's
+# returns and ModelBasedDDPG never reaches -5; see RESULTS.md)
 REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1, policy_correction=True)
 
 ENVS: dict[str, EnvConfig] = {
