@@ -68,8 +68,8 @@ class Diagnostics(BaseCallback):
             moving = true_delta.abs().amax(0) > 0
             error = ((model.dynamics.predict_next_obs(s, a) - s2) ** 2).mean(0)
             relative = (error[moving] / (true_delta[:, moving] ** 2).mean(0)).mean()
-            inputs = th.cat([model.dynamics.normalize_obs(s), a], dim=1)
-            reward_error = ((model.reward_model(inputs).squeeze(-1) - r) ** 2).mean()
+            predicted_rewards = model.reward_model(model.dynamics.inputs(s, a)).squeeze(-1)
+            reward_error = ((predicted_rewards - r) ** 2).mean()
             value = model.critic(s).mean()
         return (
             f"step {self.num_timesteps}: return {np.mean(returns):.2f}, "

@@ -404,7 +404,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         """One update of r, D_m (``transition_critic_steps`` of them) and G on ``replay_data``."""
         self._n_model_updates += 1
         obs, actions = replay_data.observations, replay_data.actions
-        inputs = th.cat([self.dynamics.normalize_obs(obs), actions], dim=1)
+        inputs = self.dynamics.inputs(obs, actions)
         target = self.dynamics.normalize_delta(replay_data.next_observations - obs)
 
         if self._uses_reward_model:
@@ -463,8 +463,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         next_obs = self.dynamics.predict_next_obs(obs, actions)
         rewards = self._demo_rewards(obs, next_obs) if self.demo_discriminator is not None else 0
         if self._uses_reward_model:
-            inputs = th.cat([self.dynamics.normalize_obs(obs), actions], dim=1)
-            rewards = rewards + self.reward_model(inputs)
+            rewards = rewards + self.reward_model(self.dynamics.inputs(obs, actions))
         return rewards + self.gamma * critic(next_obs)
 
     def training_rewards(

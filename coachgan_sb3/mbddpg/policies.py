@@ -116,9 +116,13 @@ class EnvironmentModel(nn.Module):
     def normalize_delta(self, delta: th.Tensor) -> th.Tensor:
         return (delta - self.delta_mean) / self.delta_std
 
+    def inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """(normalised s, a): what G, the reward model and D_m read."""
+        return th.cat([self.normalize_obs(obs), actions], dim=1)
+
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """The normalised predicted change of state."""
-        return self.net(th.cat([self.normalize_obs(obs), actions], dim=1))
+        return self.net(self.inputs(obs, actions))
 
     def predict_next_obs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """The predicted next observation, differentiable in ``obs`` and ``actions``."""
