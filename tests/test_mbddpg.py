@@ -86,6 +86,14 @@ def test_normalisation_follows_replay_buffer():
     np.testing.assert_allclose(model._delta_rms.var, delta.var(0), rtol=1e-3, atol=1e-6)
     model._sync_normalization()
     np.testing.assert_allclose(model.dynamics.delta_std.numpy(), delta.std(0), rtol=1e-3, atol=1e-4)
+    # V and its target read the observation normalised by the same statistics
+    for critic in (model.critic, model.critic_target):
+        np.testing.assert_allclose(critic.obs_mean.numpy(), obs.mean(0), atol=1e-4)
+        np.testing.assert_allclose(critic.obs_std.numpy(), obs.std(0), rtol=1e-3, atol=1e-4)
+    x = th.as_tensor(obs[:8])
+    with th.no_grad():
+        expected = model.critic.v_net((x - x.new_tensor(obs.mean(0))) / x.new_tensor(obs.std(0)))
+        np.testing.assert_allclose(model.critic(x).numpy(), expected.numpy(), rtol=1e-3, atol=1e-4)
 
 
 def test_actor_step_leaves_the_model_unchanged():

@@ -96,9 +96,12 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
     Reinforcement Learning", https://arxiv.org/abs/1903.04411).
 
     Networks: an actor pi(s); a state-value critic V(s) with a target copy; an environment
-    generator G(s, a) predicting the change of state in units normalised from the replay buffer's
-    statistics; a reward model r(s, a); a WGAN-GP transition critic D_m(s, a, s') (the adversarial
-    model stream); and, with demonstrations, an expert-state critic L(s). One gradient step:
+    generator G(s, a) predicting the change of state; a reward model r(s, a); a WGAN-GP
+    transition critic D_m(s, a, s') (the adversarial model stream); and, with demonstrations, an
+    expert-state critic L(s). All but the actor read observations, and G predicts changes of
+    state, normalised by the replay buffer's running statistics (on Reacher-v5 the spreads of
+    the coordinates differ by about 8x, and V on raw observations needs about twice the env
+    steps to reach the benchmark's threshold). One gradient step:
 
     - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
       generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
@@ -520,18 +523,20 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         )
 
     def _sync_normalization(self) -> None:
-        """Copy the replay buffer's running statistics into G's normalisation buffers."""
+        """Copy the replay buffer's running statistics into G's and V's normalisation buffers."""
         assert self._obs_rms is not None and self._delta_rms is not None
 
         def tensor(x: np.ndarray) -> th.Tensor:
             return th.as_tensor(x, dtype=th.float32, device=self.device)
 
-        self.dynamics.set_normalization(
-            tensor(self._obs_rms.mean),
-            tensor(np.sqrt(self._obs_rms.var + 1e-8)),
+        obs_mean, obs_std = tensor(self._obs_rms.mean), tensor(np.sqrt(self._obs_rms.var + 1e-8))
+        delta_mean, delta_std = (
             tensor(self._delta_rms.mean),
             tensor(np.sqrt(self._delta_rms.var + 1e-8)),
         )
+        self.dynamics.set_normalization(obs_mean, obs_std, delta_mean, delta_std)
+        self.critic.set_normalization(obs_mean, obs_std)
+        self.critic_target.set_normalization(obs_mean, obs_std)
 
     def _update_normalization(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
         assert self._obs_rms is not None and self._delta_rms is not None

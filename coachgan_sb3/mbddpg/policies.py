@@ -34,7 +34,8 @@ CRITIC_ADAM_BETAS = (0.5, 0.9)
 
 class ValueCritic(BaseModel):
     """
-    State-value network V(s).
+    State-value network V(s) of the normalised observation (the statistics are buffers, like
+    :class:`EnvironmentModel`'s, identity until the algorithm sets them).
 
     :param observation_space: Observation space
     :param action_space: Action space (unused by the network, kept for SB3's ``BaseModel``)
@@ -62,9 +63,18 @@ class ValueCritic(BaseModel):
             normalize_images=normalize_images,
         )
         self.v_net = nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
+        # Set by the algorithm from the replay buffer's data, saved with the weights
+        shape = observation_space.shape
+        self.register_buffer("obs_mean", th.zeros(shape))
+        self.register_buffer("obs_std", th.ones(shape))
+
+    def set_normalization(self, obs_mean: th.Tensor, obs_std: th.Tensor) -> None:
+        self.obs_mean.copy_(obs_mean)
+        self.obs_std.copy_(obs_std)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
-        return self.v_net(self.extract_features(obs, self.features_extractor))
+        normalized = (obs - self.obs_mean) / self.obs_std
+        return self.v_net(self.extract_features(normalized, self.features_extractor))
 
 
 class EnvironmentModel(nn.Module):
