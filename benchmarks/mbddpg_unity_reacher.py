@@ -63,9 +63,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mbddpg_vs_ddpg import (  # noqa: E402
     ALGORITHMS,
     COMMON,
-    MBDDPG_KWARGS,
     REACHER_MBDDPG,
     algorithm_kwargs,
+    mbddpg_settings,
     write_json_atomic,
 )
 
@@ -260,7 +260,7 @@ def main() -> None:
     th.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
     common = {**unity_settings(args.arms), **args.common_kwargs}
-    mbddpg_kwargs = {**MBDDPG_KWARGS, **REACHER_MBDDPG, **args.mbddpg_kwargs}
+    mbddpg_kwargs = mbddpg_settings(REACHER_MBDDPG, args.mbddpg_kwargs)
     settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
     results: dict[str, dict[str, Any]] = {}
     for algo in args.algos:

@@ -163,10 +163,10 @@ def algorithm_kwargs(
     return kwargs
 
 
-def mbddpg_settings(env_id: str, overrides: dict[str, Any]) -> dict[str, Any]:
-    """ModelBasedDDPG's settings on ``env_id``: ``MBDDPG_KWARGS``, the env's changes, then
-    ``overrides`` (``--mbddpg-kwargs``)."""
-    return {**MBDDPG_KWARGS, **ENVS[env_id].mbddpg, **overrides}
+def mbddpg_settings(env_changes: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """ModelBasedDDPG's settings on an env: ``MBDDPG_KWARGS``, the env's changes
+    (``EnvConfig.mbddpg``), then ``overrides`` (``--mbddpg-kwargs``)."""
+    return {**MBDDPG_KWARGS, **env_changes, **overrides}
 
 
 def make_model(
@@ -183,7 +183,7 @@ def make_model(
     n_actions = env.action_space.shape[0]
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
     kwargs = algorithm_kwargs(
-        algo, {**config.common, **common_kwargs}, mbddpg_settings(env_id, mbddpg_kwargs)
+        algo, {**config.common, **common_kwargs}, mbddpg_settings(config.mbddpg, mbddpg_kwargs)
     )
     return ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
 
@@ -295,7 +295,9 @@ def main() -> None:
     args = parser.parse_args()
 
     th.set_num_threads(1)
-    mbddpg_kwargs = {env_id: mbddpg_settings(env_id, args.mbddpg_kwargs) for env_id in args.envs}
+    mbddpg_kwargs = {
+        env_id: mbddpg_settings(ENVS[env_id].mbddpg, args.mbddpg_kwargs) for env_id in args.envs
+    }
     results: dict[str, dict[str, dict[str, list]]] = {}
     curves: dict[str, dict[str, list]] = {}
     for env_id in args.envs:
