@@ -9,15 +9,26 @@ from typing import Any
 import numpy as np
 
 
-def check_int(name: str, value: Any, minimum: int = 1) -> int:
-    """``value`` as an int of at least ``minimum`` (bools are not ints here)."""
+def check_int(name: str, value: Any, minimum: int = 1, maximum: int | None = None) -> int:
+    """``value`` as an int of at least ``minimum`` and at most ``maximum`` (bools are not ints
+    here, nor are floats such as ``2.0``)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        allowed = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise ValueError(f"{name} must be an integer {allowed}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be an integer in [{minimum}, {maximum}], got {value!r}")
     return int(value)
 
 
-def check_number(name: str, value: Any, *, low: float | None = None, strict: bool = False) -> float:
-    """``value`` as a finite float, at least ``low`` (above it if ``strict``)."""
+def check_number(
+    name: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    strict: bool = False,
+) -> float:
+    """``value`` as a finite float, at least ``low`` (above it if ``strict``), at most ``high``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ValueError(f"{name} must be a number, got {value!r}")
     value = float(value)
@@ -25,4 +36,25 @@ def check_number(name: str, value: Any, *, low: float | None = None, strict: boo
         raise ValueError(f"{name} must be finite, got {value!r}")
     if low is not None and (value <= low if strict else value < low):
         raise ValueError(f"{name} must be {'>' if strict else '>='} {low}, got {value!r}")
+    if high is not None and value > high:
+        raise ValueError(f"{name} must be <= {high}, got {value!r}")
     return value
+
+
+def check_range(
+    name: str, value: Any, *, low: float | None = None, high: float | None = None
+) -> tuple[float, float]:
+    """``value`` as a finite ``(low, high)`` pair of floats with ``low <= high``, both within
+    ``[low, high]`` of the allowed bounds where given."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}") from exc
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        raise ValueError(
+            f"{name} must be a finite (low, high) pair with low <= high, got {value!r}"
+        )
+    if (low is not None and lo < low) or (high is not None and hi > high):
+        allowed = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+        raise ValueError(f"{name} must lie within {allowed}, got {value!r}")
+    return lo, hi
