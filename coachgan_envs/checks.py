@@ -58,3 +58,19 @@ def check_range(
         allowed = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
         raise ValueError(f"{name} must lie within {allowed}, got {value!r}")
     return lo, hi
+
+
+def check_fraction(name: str, value: Any) -> float:
+    """``value`` as a float in ``[0, 1)`` (a share, a decay rate, an Adam beta)."""
+    value = check_number(name, value, low=0.0)
+    if value >= 1.0:
+        raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+    return value
+
+
+def check_ints(name: str, values: Any, minimum: int = 1) -> tuple[int, ...]:
+    """``values`` as a tuple of ints of at least ``minimum`` each (e.g. hidden layer widths;
+    it may be empty)."""
+    if isinstance(values, str | bytes) or not hasattr(values, "__iter__"):
+        raise ValueError(f"{name} must be a sequence of integers >= {minimum}, got {values!r}")
+    return tuple(check_int(f"{name}[{i}]", v, minimum) for i, v in enumerate(values))

@@ -9,7 +9,6 @@ generator minimises ``-E[D(c, G(c, z))]``.
 from __future__ import annotations
 
 import copy
-import math
 import os
 import warnings
 from collections.abc import Callable, Sequence
@@ -20,7 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from coachgan_envs.checks import check_int
+from coachgan_envs.checks import check_fraction, check_int, check_ints, check_number
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
 
@@ -77,25 +76,26 @@ class ConditionalWGANGP(nn.Module):
     peaks, and a student that climbs the last critic inherits where they happened to be.
 
     Args:
-        condition_dim: size of the condition ``c`` (5 for Tennis2D).
-        sample_dim: size of the generator's samples (2 for a bat position).
-        isv_transform: optional module ``(c, sample) -> isv``, kept frozen; it must have
+        condition_dim: size of the condition ``c`` (5 for Tennis2D), >= 1.
+        sample_dim: size of the generator's samples (2 for a bat position), >= 1.
+        isv_transform: optional torch module ``(c, sample) -> isv``, kept frozen; it must have
             ``get_config``/``from_config`` to be saved.
-        latent_dim: size of the generator's Gaussian noise ``z`` (paper: 16).
-        hidden: hidden layer widths of both networks (paper: two layers of 128 ReLU units).
-        gp_weight: gradient-penalty weight lambda (paper: 10).
-        n_critic: critic steps per generator step.
-        learning_rate: Adam learning rate of both networks. 3e-4 rather than WGAN-GP's usual
-            1e-4: in the 1500 steps of the transfer benchmark's budget, 1e-4 left the critic's
-            peaks blurred across nearby launches and 5-joint students missed high balls
-            (interception 0.81 against 0.96 with 3e-4 on the same expert data, seed 1).
-        betas: Adam betas of both networks.
-        batch_size: samples per critic and generator step.
-        guess_fraction: share of each critic batch's generated samples replaced by uninformed
-            guesses (see :meth:`guesses`). A plain WGAN critic only learns to rank data above
-            the generator's current samples; once those are good, its values away from the
-            data drift, and a student starting far away gets no useful gradient. The guesses
-            keep the whole task space ranked (0 is plain WGAN-GP).
+        latent_dim: size of the generator's Gaussian noise ``z`` (paper: 16), >= 1.
+        hidden: hidden layer widths of both networks, each >= 1 (paper: two layers of 128 ReLU
+            units).
+        gp_weight: gradient-penalty weight lambda, finite and >= 0 (paper: 10).
+        n_critic: critic steps per generator step (>= 1).
+        learning_rate: Adam learning rate of both networks, finite and > 0. 3e-4 rather than
+            WGAN-GP's usual 1e-4: in the 1500 steps of the transfer benchmark's budget, 1e-4 left
+            the critic's peaks blurred across nearby launches and 5-joint students missed high
+            balls (interception 0.81 against 0.96 with 3e-4 on the same expert data, seed 1).
+        betas: Adam betas of both networks, a pair in ``[0, 1)``.
+        batch_size: samples per critic and generator step (>= 1).
+        guess_fraction: share, in ``[0, 1)``, of each critic batch's generated samples replaced
+            by uninformed guesses (see :meth:`guesses`). A plain WGAN critic only learns to rank
+            data above the generator's current samples; once those are good, its values away
+            from the data drift, and a student starting far away gets no useful gradient. The
+            guesses keep the whole task space ranked (0 is plain WGAN-GP).
         critic_average: decay of the moving average of the critic's weights that judges
             students (in ``[0, 1)``; 0 judges with the last critic). On the transfer
             benchmark's expert data (3 seeds, 2000 teacher steps, 3000 student steps) 0.999
@@ -127,20 +127,21 @@ class ConditionalWGANGP(nn.Module):
             ("batch_size", batch_size),
         ):
             check_int(name, value)
-        if not math.isfinite(gp_weight) or gp_weight < 0:
-            raise ValueError(f"gp_weight must be finite and >= 0, got {gp_weight!r}")
-        if not math.isfinite(learning_rate) or learning_rate <= 0:
-            raise ValueError(f"learning_rate must be > 0, got {learning_rate!r}")
-        if not 0.0 <= guess_fraction < 1.0:
-            raise ValueError(f"guess_fraction must be in [0, 1), got {guess_fraction!r}")
-        if not 0.0 <= critic_average < 1.0:
-            raise ValueError(f"critic_average must be in [0, 1), got {critic_average!r}")
+        # A width of 0 would make a network that outputs constants
+        self.hidden = check_ints("hidden", hidden)
+        self.gp_weight = check_number("gp_weight", gp_weight, low=0.0)
+        self.learning_rate = check_number("learning_rate", learning_rate, low=0.0, strict=True)
+        try:
+            beta1, beta2 = betas
+        except (TypeError, ValueError):
+            raise ValueError(f"betas must be a pair of numbers in [0, 1), got {betas!r}") from None
+        self.betas = (check_fraction("betas[0]", beta1), check_fraction("betas[1]", beta2))
+        self.guess_fraction = check_fraction("guess_fraction", guess_fraction)
+        self.critic_average = check_fraction("critic_average", critic_average)
+        if isv_transform is not None and not isinstance(isv_transform, nn.Module):
+            raise ValueError(f"isv_transform must be a torch module or None, got {isv_transform!r}")
         self.condition_dim, self.sample_dim, self.latent_dim = condition_dim, sample_dim, latent_dim
-        self.hidden = tuple(int(h) for h in hidden)
-        self.gp_weight, self.n_critic = float(gp_weight), int(n_critic)
-        self.learning_rate, self.betas = float(learning_rate), tuple(float(b) for b in betas)
-        self.batch_size, self.guess_fraction = int(batch_size), float(guess_fraction)
-        self.critic_average = float(critic_average)
+        self.n_critic, self.batch_size = int(n_critic), int(batch_size)
 
         self.isv_transform = isv_transform
         if isv_transform is not None:
@@ -296,12 +297,18 @@ class ConditionalWGANGP(nn.Module):
         Args:
             conditions: ``(n, condition_dim)`` expert conditions.
             samples: ``(n, sample_dim)`` expert samples (e.g. bat positions at contact).
-            n_steps: generator steps.
+            n_steps: generator steps (>= 1).
             callback: called as ``callback(step, losses)`` every ``log_every`` steps (losses
                 averaged since the last call); e.g. to log to SB3's logger or a progress bar.
-            log_every: steps between records of :attr:`history`.
+            log_every: steps between records of :attr:`history` (>= 1).
             generator: torch random generator for batches, noise and interpolation.
         """
+        check_int("n_steps", n_steps)
+        check_int("log_every", log_every)
+        if callback is not None and not callable(callback):
+            raise ValueError(f"callback must be callable or None, got {callback!r}")
+        if generator is not None and not isinstance(generator, torch.Generator):
+            raise ValueError(f"generator must be a torch.Generator or None, got {generator!r}")
         c_all = as_float_tensor(conditions)
         x_all = as_float_tensor(samples)
         if c_all.ndim != 2 or c_all.shape[1] != self.condition_dim:
@@ -315,7 +322,6 @@ class ConditionalWGANGP(nn.Module):
             )
         if c_all.shape[0] < 2 or not (torch.isfinite(c_all).all() and torch.isfinite(x_all).all()):
             raise ValueError("conditions and samples must hold at least 2 finite rows")
-        check_int("n_steps", n_steps)
         with torch.no_grad():
             if not self.fitted:
                 self.condition_norm.fit(c_all)

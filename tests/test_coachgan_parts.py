@@ -1,5 +1,7 @@
 """The CoachGAN building blocks: teacher (conditional WGAN-GP), ISV maps, serialization."""
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -126,19 +128,52 @@ def test_damaged_teacher_file_raises(toy_teacher, tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "name"),
+    ("kwargs", "match"),
     [
-        ({"condition_dim": 0}, "condition_dim"),
-        ({"latent_dim": -1}, "latent_dim"),
-        ({"gp_weight": -1.0}, "gp_weight"),
-        ({"learning_rate": 0.0}, "learning_rate"),
-        ({"n_critic": 0}, "n_critic"),
-        ({"critic_average": 1.0}, "critic_average"),
+        ({"condition_dim": 0}, "condition_dim must be an integer >= 1"),
+        ({"sample_dim": 2.0}, "sample_dim must be an integer >= 1"),
+        ({"latent_dim": -1}, "latent_dim must be an integer >= 1"),
+        ({"hidden": (0,)}, r"hidden\[0\] must be an integer >= 1, got 0"),
+        ({"hidden": (64, 1.5)}, r"hidden\[1\] must be an integer >= 1"),
+        ({"hidden": 64}, "hidden must be a sequence of integers >= 1"),
+        ({"gp_weight": -1.0}, "gp_weight must be >= 0"),
+        ({"gp_weight": math.inf}, "gp_weight must be finite"),
+        ({"learning_rate": 0.0}, "learning_rate must be > 0"),
+        ({"learning_rate": math.nan}, "learning_rate must be finite"),
+        ({"n_critic": 0}, "n_critic must be an integer >= 1"),
+        ({"batch_size": 2.5}, "batch_size must be an integer >= 1"),
+        ({"betas": (1.0, 0.9)}, r"betas\[0\] must be in \[0, 1\)"),
+        ({"betas": (0.5, math.nan)}, r"betas\[1\] must be finite"),
+        ({"betas": (0.5,)}, r"betas must be a pair of numbers in \[0, 1\)"),
+        ({"guess_fraction": math.inf}, "guess_fraction must be finite"),
+        ({"guess_fraction": 1.0}, r"guess_fraction must be in \[0, 1\)"),
+        ({"critic_average": 1.0}, r"critic_average must be in \[0, 1\)"),
+        ({"critic_average": math.nan}, "critic_average must be finite"),
+        ({"isv_transform": "rebound"}, "isv_transform must be a torch module or None"),
     ],
 )
-def test_teacher_bad_arguments_raise(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+def test_teacher_bad_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
         ConditionalWGANGP(**{"condition_dim": 5, "sample_dim": 2, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_steps": 0}, "n_steps must be an integer >= 1"),
+        ({"n_steps": 1.5}, "n_steps must be an integer >= 1"),
+        ({"log_every": 0}, "log_every must be an integer >= 1, got 0"),
+        ({"callback": "print"}, "callback must be callable or None"),
+        ({"generator": 0}, "generator must be a torch.Generator or None"),
+    ],
+)
+def test_teacher_fit_bad_arguments_raise_before_training(kwargs, match):
+    teacher = ConditionalWGANGP(5, 2, hidden=(8,))
+    c, x = toy_pairs(20)
+    with pytest.raises(ValueError, match=match):
+        teacher.fit(c, x, **{"n_steps": 1, **kwargs})
+    # Refused before the standardisers are fitted or a step is taken
+    assert not teacher.fitted and teacher.history["step"] == []
 
 
 def test_teacher_fit_rejects_wrong_shapes():
