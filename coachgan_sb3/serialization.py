@@ -1,4 +1,5 @@
-"""Saving the torch modules of this package: atomic files and rebuildable module specs.
+"""Saving the torch modules of this package: atomic files and rebuildable module specs; and
+the check that an SB3 zip file is loaded by the algorithm that saved it.
 
 A module that can be saved this way has ``get_config()`` returning JSON-able constructor
 arguments; :func:`module_spec` records its class path beside them and :func:`build_module`
@@ -8,13 +9,23 @@ rebuilds it (untrained) from that spec, ready for ``load_state_dict``.
 from __future__ import annotations
 
 import importlib
+import io
+import json
 import os
+import pathlib
 import tempfile
+import warnings
+import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.save_util import json_to_data, open_path
+from stable_baselines3.common.type_aliases import GymEnv
 from torch import nn
+
+SelfCheckedLoad = TypeVar("SelfCheckedLoad", bound=BaseAlgorithm)
 
 
 def module_spec(module: nn.Module) -> dict[str, Any]:
@@ -71,3 +82,90 @@ def load_module(
 def save_module(module: nn.Module, path: str | os.PathLike[str]) -> Path:
     """Write ``module``'s spec and weights to ``path`` atomically (no pickled code)."""
     return atomic_torch_save({"spec": module_spec(module), "state_dict": module.state_dict()}, path)
+
+
+def saved_policy_class(
+    path: str | pathlib.Path | io.BufferedIOBase, custom_objects: dict[str, Any] | None = None
+) -> type | None:
+    """The policy class in the ``data`` of an SB3 zip file; ``None`` where it cannot be read
+    (SB3's ``load`` then says what is wrong with the file). A file object is left where it was."""
+    file = open_path(path, "r", suffix="zip")
+    start = None if isinstance(path, str | pathlib.Path) else file.tell()
+    try:
+        with zipfile.ZipFile(file) as archive:
+            if "data" not in archive.namelist():
+                return None
+            entry = json.loads(archive.read("data")).get("policy_class")
+    except (zipfile.BadZipFile, json.JSONDecodeError):
+        return None
+    finally:
+        if start is None:
+            file.close()
+        else:
+            file.seek(start)
+    if entry is None:
+        return None
+    with warnings.catch_warnings():  # SB3's load warns again where it cannot unpickle it
+        warnings.simplefilter("ignore")
+        data = json_to_data(json.dumps({"policy_class": entry}), custom_objects)
+    policy = data.get("policy_class")
+    return policy if isinstance(policy, type) else None
+
+
+def _uses(algorithm: type[BaseAlgorithm], policy: type) -> bool:
+    return any(issubclass(policy, alias) for alias in algorithm.policy_aliases.values())
+
+
+def _algorithms(root: type[BaseAlgorithm] = BaseAlgorithm) -> list[type[BaseAlgorithm]]:
+    """Every imported subclass of ``root`` (SB3's, sb3-contrib's once imported, this package's)."""
+    return [c for sub in root.__subclasses__() for c in (sub, *_algorithms(sub))]
+
+
+def check_saved_algorithm(
+    path: str | pathlib.Path | io.BufferedIOBase,
+    algorithm: type[BaseAlgorithm],
+    custom_objects: dict[str, Any] | None = None,
+) -> None:
+    """Refuse a zip file that another algorithm than ``algorithm`` saved: its policy class is
+    none of ``algorithm``'s. The error names the policy and the algorithms that use it."""
+    policy = saved_policy_class(path, custom_objects)
+    if policy is None or _uses(algorithm, policy):
+        return
+    # Named from the top of their package, where SB3 and this package export them
+    owners = sorted(
+        {
+            f"{a.__module__.partition('.')[0]}.{a.__name__}"
+            for a in _algorithms()
+            if _uses(a, policy)
+        }
+    )
+    held = f"a model whose policy is {policy.__module__}.{policy.__qualname__}"
+    if owners:
+        held += f" (a policy of {' and '.join(owners)})"
+        how = " or ".join(f"{owner}.load" for owner in owners)
+    else:
+        how = "the algorithm that saved it"
+    raise ValueError(f"{path} holds {held}, not a {algorithm.__name__}: load it with {how}")
+
+
+class CheckedLoad:
+    """Mixin of this package's SB3 algorithms (put before the SB3 base class): ``load`` refuses a
+    file another algorithm saved, with a ``ValueError`` that names it, where SB3 would fail
+    part way with a ``TypeError`` or an ``AttributeError``."""
+
+    @classmethod
+    def load(
+        cls: type[SelfCheckedLoad],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: torch.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfCheckedLoad:
+        """SB3's ``BaseAlgorithm.load`` (same parameters), after :func:`check_saved_algorithm`."""
+        check_saved_algorithm(path, cls, custom_objects)
+        return super().load(  # type: ignore[misc]
+            path, env, device, custom_objects, print_system_info, force_reset, **kwargs
+        )

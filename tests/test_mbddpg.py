@@ -1,3 +1,5 @@
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -7,6 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from coachgan_sb3.coachgan import CoachGANStudent
 from coachgan_sb3.mbddpg import DemoDiscriminatorCallback, ModelBasedDDPG
 
 TINY = dict(net_arch=[32, 32], model_net_arch=[32, 32])
@@ -200,23 +203,72 @@ def test_same_seed_same_weights():
     assert not same(first, trained(1))
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"learning_rate": -1e-3}, "learning_rate must be > 0"),
+        ({"learning_rate": math.inf}, "learning_rate must be finite"),
+        ({"learning_rate": lambda progress: math.nan}, r"learning_rate\(1.0\) must be finite"),
+        ({"model_learning_rate": 0.0}, "model_learning_rate must be > 0"),
+        ({"model_learning_rate": math.inf}, "model_learning_rate must be finite"),
+        ({"adversarial_weight": -1.0}, "adversarial_weight must be >= 0"),
+        ({"adversarial_weight": math.inf}, "adversarial_weight must be finite"),
+        ({"gradient_penalty_weight": math.inf}, "gradient_penalty_weight must be finite"),
+        ({"model_warmup_steps": math.inf}, "model_warmup_steps must be an integer >= 0"),
+        ({"model_warmup_steps": -1}, "model_warmup_steps must be an integer >= 0"),
+        ({"batch_size": 2.5}, "batch_size must be an integer >= 1"),
+        ({"transition_critic_steps": 1.5}, "transition_critic_steps must be an integer >= 1"),
+        ({"model_train_freq": math.inf}, "model_train_freq must be an integer >= 1"),
+        ({"buffer_size": 1e6}, "buffer_size must be an integer >= 1"),
+        ({"learning_starts": -1}, "learning_starts must be an integer >= 0"),
+        ({"tau": 0.0}, "tau must be > 0"),
+        ({"tau": 1.5}, "tau must be <= 1"),
+        ({"gamma": math.nan}, "gamma must be finite"),
+        ({"gamma": 1.5}, "gamma must be <= 1"),
+        ({"train_freq": 0}, "train_freq must be an integer >= 1"),
+        ({"train_freq": (2.5, "step")}, "train_freq must be an integer >= 1"),
+        ({"train_freq": (1, "minute")}, "train_freq's unit must be 'step' or 'episode'"),
+        ({"gradient_steps": 0}, r"gradient_steps must be an integer >= 1 \(or -1"),
+        ({"gradient_steps": 1.5}, r"gradient_steps must be an integer >= 1 \(or -1"),
+        ({"stats_window_size": 0}, "stats_window_size must be an integer >= 1"),
+        ({"verbose": -1}, "verbose must be an integer >= 0"),
+        ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
+        ({"policy_correction": "yes"}, "policy_correction must be True or False"),
+        ({"demo_reward": "multiply"}, "demo_reward must be one of"),
+        ({"demonstrations": np.zeros((10, 4))}, r"demonstrations.*\(n, 3\).*\(10, 4\)"),
+        ({"demonstrations": np.zeros(3)}, r"demonstrations.*\(n, 3\)"),
+        (
+            {"policy_kwargs": {"net_arch": {"pi": [32], "qf": [64]}}},
+            r"net_arch as a dict must have the keys 'pi' \(the actor\) and 'vf'.*\['pi', 'qf'\]",
+        ),
+        ({"policy_kwargs": {"net_arch": [32, 0]}}, r"net_arch\[1\] must be an integer >= 1"),
+        (
+            {"policy_kwargs": {"net_arch": {"pi": [32], "vf": [0]}}},
+            r"net_arch\['vf'\]\[0\] must be an integer >= 1",
+        ),
+        ({"policy_kwargs": {"model_net_arch": [0]}}, r"model_net_arch\[0\] must be an integer"),
+    ],
+)
+def test_bad_arguments_are_refused_at_construction(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        make_model(**kwargs)
+
+
+def test_schedules_and_sb3_argument_forms_are_accepted():
+    model = make_model(
+        learning_rate=lambda progress: 1e-3 * progress,
+        train_freq=(1, "episode"),
+        gradient_steps=-1,
+        buffer_size=np.int64(1000),
+        seed=None,
+    )
+    assert model.lr_schedule(1.0) == pytest.approx(1e-3)
+    assert model.train_freq.frequency == 1 and model.train_freq.unit.value == "episode"
+
+
 def test_bad_arguments():
-    with pytest.raises(ValueError, match="learning_rate"):
-        make_model(learning_rate=-1e-3)
-    with pytest.raises(ValueError, match="model_learning_rate"):
-        make_model(model_learning_rate=0.0)
-    with pytest.raises(ValueError, match="adversarial_weight"):
-        make_model(adversarial_weight=-1.0)
-    with pytest.raises(ValueError, match="policy_correction"):
-        make_model(policy_correction="yes")
-    with pytest.raises(ValueError, match="demo_reward"):
-        make_model(demo_reward="multiply")
     with pytest.raises(ValueError, match=r"action space.*Discrete"):
         make_model("CartPole-v1")
-    with pytest.raises(ValueError, match=r"demonstrations.*\(n, 3\).*\(10, 4\)"):
-        make_model(demonstrations=np.zeros((10, 4)))
-    with pytest.raises(ValueError, match=r"demonstrations.*\(n, 3\)"):
-        make_model(demonstrations=np.zeros(3))
     with pytest.raises(ValueError, match="DemoDiscriminatorCallback needs"):
         make_model().learn(10, callback=DemoDiscriminatorCallback())
     with pytest.raises(ValueError, match="train_freq"):
@@ -303,9 +355,48 @@ class ImageObsEnv(gym.Env):
         return self.observation_space.sample(), 0.0, False, False, {}
 
 
-def test_only_flat_observations():
-    with pytest.raises(ValueError, match=r"flat \(1-D Box\) observation space"):
-        make_model(ImageObsEnv())
+class DictObsEnv(ImageObsEnv):
+    observation_space = gym.spaces.Dict({"x": gym.spaces.Box(-1, 1, (3,), np.float32)})
+
+
+@pytest.mark.parametrize("env", [ImageObsEnv, DictObsEnv])
+def test_only_flat_observations(env):
+    with pytest.raises(
+        ValueError,
+        match=r"flat \(1-D Box\) observation space.*gymnasium.wrappers.FlattenObservation",
+    ):
+        make_model(env())
+    # The advice works
+    model = make_model(gym.wrappers.FlattenObservation(env()))
+    assert len(model.observation_space.shape) == 1
+
+
+def test_set_env_checks_the_spaces_too():
+    model = make_model()
+    with pytest.raises(ValueError, match="FlattenObservation"):
+        model.set_env(DictObsEnv())
+
+
+def test_learning_after_loading_without_env_says_how_to_give_one(tmp_path):
+    make_model().save(tmp_path / "model.zip")
+    loaded = ModelBasedDDPG.load(tmp_path / "model.zip")
+    with pytest.raises(ValueError, match=r"pass env= to ModelBasedDDPG.load, or call set_env"):
+        loaded.learn(10)
+
+
+def test_loading_another_algorithms_file_is_refused(tmp_path):
+    student = CoachGANStudent("MlpPolicy", gym.make("Tennis2D-v0", n_joints=3, control="pose"))
+    student.save(tmp_path / "student.zip")
+    with pytest.raises(
+        ValueError,
+        match=r"student.zip holds a model whose policy is coachgan_sb3.coachgan.policies"
+        r".CoachGANPolicy \(a policy of coachgan_sb3.CoachGANStudent\), not a ModelBasedDDPG: "
+        r"load it with coachgan_sb3.CoachGANStudent.load",
+    ):
+        ModelBasedDDPG.load(tmp_path / "student.zip")
+    # A file object is read the same way
+    with open(tmp_path / "student.zip", "rb") as file, pytest.raises(ValueError, match="holds"):
+        ModelBasedDDPG.load(file)
 
 
 def test_float64_observations():

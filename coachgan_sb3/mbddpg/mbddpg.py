@@ -19,10 +19,12 @@ from stable_baselines3.common.type_aliases import (
     Schedule,
 )
 from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.td3.policies import Actor
 from torch import nn
 from torch.nn import functional as F
 
+from coachgan_envs.checks import check_int, check_number
 from coachgan_sb3.mbddpg.callbacks import DemoDiscriminatorCallback
 from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
@@ -31,7 +33,8 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
-from coachgan_sb3.utils import frozen
+from coachgan_sb3.serialization import CheckedLoad
+from coachgan_sb3.utils import check_base_arguments, check_env_to_learn, frozen
 
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
@@ -88,7 +91,7 @@ def _contains(callback: MaybeCallback, cls: type[BaseCallback]) -> bool:
     return any(_contains(child, cls) for child in children if child is not None)
 
 
-class ModelBasedDDPG(OffPolicyAlgorithm):
+class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     """
     Model-based DDPG: an actor-critic whose actor learns through a learned, differentiable
     environment model (Dargazany, "Model-based actor-critic: GAN (model generator) + DRL
@@ -131,20 +134,23 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
     when it is not given one.
 
     :param policy: The policy model to use (only ``"MlpPolicy"``: observations must be a flat Box)
-    :param env: The environment to learn from (if registered in Gym, can be str)
-    :param learning_rate: learning rate for the actor's and critic's adam optimizers,
-        it can be a function of the current progress remaining (from 1 to 0)
-    :param buffer_size: size of the replay buffer
+    :param env: The environment to learn from (if registered in Gym, can be str), with a
+        continuous (Box) action space and a flat (1-D Box) observation space (wrap others in
+        ``gymnasium.wrappers.FlattenObservation``)
+    :param learning_rate: learning rate for the actor's and critic's adam optimizers (finite,
+        > 0), it can be a function of the current progress remaining (from 1 to 0), whose value
+        at 1 is checked
+    :param buffer_size: size of the replay buffer (an int >= 1)
     :param learning_starts: how many steps of the model to collect transitions for before
-        learning starts
-    :param batch_size: Minibatch size for each gradient update (of every network)
-    :param tau: the soft update coefficient ("Polyak update", between 0 and 1) of V_target
-    :param gamma: the discount factor
-    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of
-        frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
-    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``)
-        Set to ``-1`` means to do as many gradient steps as steps done in the environment
-        during the rollout.
+        learning starts (an int >= 0)
+    :param batch_size: Minibatch size for each gradient update (of every network), an int >= 1
+    :param tau: the soft update coefficient ("Polyak update", in (0, 1]) of V_target
+    :param gamma: the discount factor, in [0, 1]
+    :param train_freq: Update the model every ``train_freq`` steps (an int >= 1). Alternatively
+        pass a tuple of frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``),
+        an int >= 1. Set to ``-1`` means to do as many gradient steps as steps done in the
+        environment during the rollout.
     :param action_noise: the action noise type (None by default), this can help
         for hard exploration problem. Cf common.noise for the different action noise type.
     :param replay_buffer_class: Replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``.
@@ -154,20 +160,23 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
     :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
         at a cost of more complexity.
         See https://github.com/DLR-RM/stable-baselines3/issues/37#issuecomment-637501195
-    :param model_learning_rate: learning rate (constant) of G, r, D_m and L
-    :param model_train_freq: Update G, r and D_m every ``model_train_freq`` gradient steps
+    :param model_learning_rate: learning rate (constant, finite, > 0) of G, r, D_m and L
+    :param model_train_freq: Update G, r and D_m every ``model_train_freq`` gradient steps (an
+        int >= 1)
     :param model_warmup_steps: Number of model (G, r, D_m) updates made, on the transitions
         collected during ``learning_starts``, before the first critic and actor update, so that
-        the actor does not start by following the gradient of an untrained model
-    :param adversarial_weight: Weight of the WGAN generator loss in G's loss; ``0`` turns the
-        adversarial stream off (no D_m is built or trained)
+        the actor does not start by following the gradient of an untrained model (an int >= 0)
+    :param adversarial_weight: Weight (finite, >= 0) of the WGAN generator loss in G's loss;
+        ``0`` turns the adversarial stream off (no D_m is built or trained)
     :param policy_correction: Correct the critic's target from the replayed action a to the
         actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the model's
         Q(s, a) = r(s, a) + gamma * V_target(G(s, a)). V then values the current actor rather
         than the mixture of past behaviours in the buffer, while the real reward and next
         state stay in the target (the model only prices the change of action)
-    :param transition_critic_steps: D_m updates per model update (WGAN-GP's several critic steps)
-    :param gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L
+    :param transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
+        steps), an int >= 1
+    :param gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
+        finite and >= 0
     :param demonstrations: Expert observations for the learned reward: an array of shape
         ``(n, obs_dim)``, or a path to a ``.npz`` file with an ``observations`` array (and
         optionally ``next_observations``, also used as expert states). ``None``: env reward only
@@ -175,13 +184,14 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``)
     :param stats_window_size: Window size for the rollout logging, specifying the number of
         episodes to average the reported success rate, mean episode length, and mean reward over
+        (an int >= 1)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
         (see :class:`~coachgan_sb3.mbddpg.policies.ModelBasedDDPGPolicy`: ``net_arch``,
         ``model_net_arch``, ``activation_fn``, ...)
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or
         wrappers used), 2 for debug messages
-    :param seed: Seed for the pseudo random generators
+    :param seed: Seed for the pseudo random generators (an int in [0, 2**32 - 1], or None)
     :param device: Device (cpu, cuda, ...) on which the code should be run.
         Setting it to auto, the code will be run on the GPU if possible.
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
@@ -230,32 +240,41 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
-        # Check what can be checked before an environment is made
-        if not callable(learning_rate) and not learning_rate > 0:
-            raise ValueError(f"learning_rate must be > 0 (or a schedule), got {learning_rate}")
-        for name, value in (
-            ("model_learning_rate", model_learning_rate),
-            ("buffer_size", buffer_size),
-            ("batch_size", batch_size),
-            ("model_train_freq", model_train_freq),
-            ("transition_critic_steps", transition_critic_steps),
+        # Check what can be checked before an environment is made (the env in _wrap_env)
+        check_base_arguments(learning_rate, stats_window_size, verbose, seed)
+        for name, value, minimum in (
+            ("buffer_size", buffer_size, 1),
+            ("learning_starts", learning_starts, 0),
+            ("batch_size", batch_size, 1),
+            ("model_train_freq", model_train_freq, 1),
+            ("model_warmup_steps", model_warmup_steps, 0),
+            ("transition_critic_steps", transition_critic_steps, 1),
         ):
-            if not value > 0:
-                raise ValueError(f"{name} must be > 0, got {value}")
-        for name, value in (
-            ("learning_starts", learning_starts),
-            ("model_warmup_steps", model_warmup_steps),
-            ("adversarial_weight", adversarial_weight),
-            ("gradient_penalty_weight", gradient_penalty_weight),
-        ):
-            if not value >= 0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
+            check_int(name, value, minimum)
+        frequency, unit = (
+            train_freq
+            if isinstance(train_freq, tuple) and len(train_freq) == 2
+            else (train_freq, "step")
+        )
+        check_int("train_freq", frequency)
+        if unit not in ("step", "episode"):
+            raise ValueError(f"train_freq's unit must be 'step' or 'episode', got {unit!r}")
+        # -1 is SB3's "as many gradient steps as env steps in the rollout"
+        if isinstance(gradient_steps, bool) or gradient_steps != -1:
+            try:
+                check_int("gradient_steps", gradient_steps)
+            except ValueError:
+                raise ValueError(
+                    "gradient_steps must be an integer >= 1 (or -1: as many as the rollout's env "
+                    f"steps), got {gradient_steps!r}"
+                ) from None
+        check_number("model_learning_rate", model_learning_rate, low=0.0, strict=True)
+        check_number("adversarial_weight", adversarial_weight, low=0.0)
+        check_number("gradient_penalty_weight", gradient_penalty_weight, low=0.0)
+        check_number("tau", tau, low=0.0, strict=True, high=1.0)
+        check_number("gamma", gamma, low=0.0, high=1.0)
         if not isinstance(policy_correction, bool):
             raise ValueError(f"policy_correction must be True or False, got {policy_correction!r}")
-        if not 0 < tau <= 1:
-            raise ValueError(f"tau must be in (0, 1], got {tau}")
-        if not 0 <= gamma <= 1:
-            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         if demo_reward not in DEMO_REWARD_MODES:
             raise ValueError(f"demo_reward must be one of {DEMO_REWARD_MODES}, got {demo_reward!r}")
 
@@ -281,24 +300,10 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
             device=device,
             seed=seed,
             sde_support=False,
-            # Checked below, to raise a ValueError rather than SB3's AssertionError
+            # Checked in _wrap_env, to raise a ValueError rather than SB3's AssertionError
             supported_action_spaces=None,
             support_multi_env=True,
         )
-        # Without env (``load``), the spaces come from the saved, already checked, model
-        if self.env is not None:
-            if not isinstance(self.action_space, spaces.Box):
-                raise ValueError(
-                    f"ModelBasedDDPG needs a continuous (Box) action space, got {self.action_space}"
-                )
-            if not (
-                isinstance(self.observation_space, spaces.Box)
-                and len(self.observation_space.shape) == 1
-            ):
-                raise ValueError(
-                    "ModelBasedDDPG needs a flat (1-D Box) observation space, "
-                    f"got {self.observation_space}"
-                )
 
         self.model_learning_rate = model_learning_rate
         self.model_train_freq = model_train_freq
@@ -327,6 +332,25 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
 
         if _init_setup_model:
             self._setup_model()
+
+    @staticmethod
+    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
+        # Every env comes in here (construction, ``load`` and ``set_env``), and before SB3's own
+        # checks, whose advice for a Dict observation (MultiInputPolicy) does not apply here
+        env = OffPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
+        if not isinstance(env.action_space, spaces.Box):
+            raise ValueError(
+                f"ModelBasedDDPG needs a continuous (Box) action space, got {env.action_space}"
+            )
+        if not (
+            isinstance(env.observation_space, spaces.Box) and len(env.observation_space.shape) == 1
+        ):
+            raise ValueError(
+                "ModelBasedDDPG needs a flat (1-D Box) observation space, got "
+                f"{env.observation_space}: wrap it in gymnasium.wrappers.FlattenObservation (for "
+                "a VecEnv, each of its envs)"
+            )
+        return env
 
     def _setup_model(self) -> None:
         super()._setup_model()
@@ -600,6 +624,7 @@ class ModelBasedDDPG(OffPolicyAlgorithm):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfModelBasedDDPG:
+        check_env_to_learn(self)
         # Never leave L untrained when its scores are the reward
         if self.demo_discriminator is not None and not _contains(
             callback, DemoDiscriminatorCallback

@@ -28,6 +28,8 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.td3.policies import Actor
 from torch import nn
 
+from coachgan_envs.checks import check_ints
+
 # WGAN-GP critics are usually trained with a low first-moment decay (Gulrajani et al. 2017).
 CRITIC_ADAM_BETAS = (0.5, 0.9)
 
@@ -166,9 +168,11 @@ class ModelBasedDDPGPolicy(BasePolicy):
     :param observation_space: Observation space (a flat ``Box``)
     :param action_space: Action space (a ``Box``)
     :param lr_schedule: Learning rate schedule of the actor and the critic
-    :param net_arch: Hidden layers of the actor and the critic: a list shared by both, or a dict
-        ``{"pi": [...], "vf": [...]}``. Default ``[400, 300]`` (DDPG's)
-    :param model_net_arch: Hidden layers of G, r, D_m and L. Default ``[256, 256]``
+    :param net_arch: Hidden layer sizes (each >= 1) of the actor and the critic: a list shared by
+        both, or a dict ``{"pi": [...], "vf": [...]}`` (``"vf"``: V(s), there is no Q-network).
+        Default ``[400, 300]`` (DDPG's)
+    :param model_net_arch: Hidden layer sizes (each >= 1) of G, r, D_m and L. Default
+        ``[256, 256]``
     :param activation_fn: Activation function of every network
     :param model_learning_rate: Learning rate of G, r, D_m and L (constant)
     :param use_transition_critic: Whether to build D_m (the adversarial model stream)
@@ -219,13 +223,24 @@ class ModelBasedDDPGPolicy(BasePolicy):
         if net_arch is None:
             net_arch = [400, 300]
         if isinstance(net_arch, dict):
-            actor_arch, critic_arch = net_arch["pi"], net_arch["vf"]
+            # "vf", not TD3's "qf": the critic is a state-value network
+            if set(net_arch) != {"pi", "vf"}:
+                raise ValueError(
+                    "net_arch as a dict must have the keys 'pi' (the actor) and 'vf' (the value "
+                    f"critic V(s)) and no others, got the keys {sorted(net_arch)}"
+                )
+            actor_arch = list(check_ints("net_arch['pi']", net_arch["pi"]))
+            critic_arch = list(check_ints("net_arch['vf']", net_arch["vf"]))
         else:
-            actor_arch = critic_arch = net_arch
+            actor_arch = critic_arch = list(check_ints("net_arch", net_arch))
         self.net_arch = net_arch
         self.actor_arch = actor_arch
         self.critic_arch = critic_arch
-        self.model_net_arch = [256, 256] if model_net_arch is None else model_net_arch
+        self.model_net_arch = (
+            [256, 256]
+            if model_net_arch is None
+            else list(check_ints("model_net_arch", model_net_arch))
+        )
         self.activation_fn = activation_fn
         self.model_learning_rate = model_learning_rate
         self.use_transition_critic = use_transition_critic
