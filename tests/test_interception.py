@@ -55,31 +55,34 @@ def test_batched_check_agrees_with_the_env():
 
 
 def test_fast_balls_never_pass_through_a_held_bat():
-    """Balls fired at the bat centre, faster than any launch, from many directions."""
+    """Balls fired at the bat from many directions, as fast as the launch rule allows (the
+    court's max_ball_speed on their way down to the floor)."""
     env = Tennis2DEnv(control="pose")
-    arm = env.arm
+    arm, court = env.arm, env.court
     pose = arm.clip(arm.denormalize(np.array([0.55, -0.2, 0.3, 0.4], dtype=np.float32)))
     kin = arm.forward_kinematics(pose)
     centre, along = kin.bat_center, (kin.bat_tip - kin.effector) / arm.bat_length
     normal = np.array([-along[1], along[0]])
     if normal[0] > 0:  # face the wall side, away from the links
         normal = -normal
-    ranges = env.launch_ranges
-    speed = 1.5 * np.hypot(ranges.vx[1], ranges.vy[1])
-    hits = 0
+    shots = 0
     angles = np.linspace(-0.8, 0.8, 25)  # wider angles from the effector side meet a link
     offsets = np.linspace(-0.4, 0.4, 5) * arm.bat_length
     for angle in angles:
+        direction = np.cos(angle) * -normal + np.sin(angle) * along
+        if direction[0] <= 0:  # a launch moves towards the arm
+            continue
         for offset in offsets:
-            direction = np.cos(angle) * -normal + np.sin(angle) * along
-            aim = centre + offset * along
-            start = aim - 0.5 * direction
+            start = centre + offset * along - 0.5 * direction
+            fall = 2.0 * court.gravity * (start[1] - court.ball_radius)
+            speed = 0.98 * np.sqrt(court.max_ball_speed(arm) ** 2 - fall)
             t = 0.5 / speed
-            velocity = speed * direction + np.array([0.0, 0.5 * env.court.gravity * t])
-            condition = [*start, *velocity, 1.0]
-            _, info = held_episode(env, condition, pose)
-            hits += info["bat_contact"]
-    assert hits == angles.size * offsets.size
+            velocity = speed * direction + np.array([0.0, 0.5 * court.gravity * t])
+            _, info = held_episode(env, [*start, *velocity, 1.0], pose)
+            assert info["bat_contact"], (angle, offset)
+            shots += 1
+    assert shots >= 50
+    assert speed > 1.5 * np.hypot(env.launch_ranges.vx[1], env.launch_ranges.vy[1])
 
 
 def test_check_scores_500_launches_well_under_a_second():

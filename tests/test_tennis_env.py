@@ -156,8 +156,16 @@ def test_wrong_shaped_actions_raise(shape):
         ({"bat_length": 0.0}, "bat_length"),
         ({"control": "torque"}, "control"),
         ({"render_mode": "ascii"}, "render_mode"),
+        ({"link_lengths": 5.0}, "link_lengths"),
         ({"launch_x": (0.5, 0.2)}, "launch_x"),
+        ({"launch_x": (-5.0, -4.0)}, r"launch_x must lie in \(0.035, 2.5\)"),
+        ({"launch_x": (3.0, 3.5)}, r"launch_x must lie in \(0.035, 2.5\)"),
+        ({"launch_y": (-1.0, 1.0)}, "launch_y must lie in"),
+        ({"launch_y": (1.0, 50.0)}, "launch_y let the ball fly at"),
         ({"launch_vx": (-1.0, 2.0)}, "launch_vx"),
+        ({"launch_vx": (2.0, 30.0)}, "launch_vx, launch_vy and launch_y"),
+        ({"launch_vy": (-20.0, 1.0)}, "launch_vx, launch_vy and launch_y"),
+        ({"target_height": (-1.0, 1.0)}, "target_height must lie in"),
         ({"launch_y": (0.5,)}, "launch_y"),
         ({"target_height": (float("nan"), 1.0)}, "target_height"),
         ({"alpha": -1.0}, "alpha"),
@@ -171,16 +179,90 @@ def test_bad_arguments_raise(kwargs, name):
         Tennis2DEnv(**kwargs)
 
 
+@pytest.mark.parametrize(
+    ("condition", "message"),
+    [
+        ([0.3, 1.0, 3.0], "5 finite numbers"),
+        ([0.3, 1.0, 3.0, math.nan, 1.0], "5 finite numbers"),
+        ([-1.0, 1.0, 3.0, 1.0, 1.0], r"\[0\] \(launch_x\) must lie in \(0.035, 2.5\)"),
+        ([3.0, 1.0, 3.0, 1.0, 1.0], r"\[0\] \(launch_x\) must lie in"),
+        ([0.3, 0.01, 3.0, 1.0, 1.0], r"\[1\] \(launch_y\) must lie in"),
+        ([0.3, 1.0, -3.0, 1.0, 1.0], r"\[2\] \(launch_vx\) must lie in \(0, inf\)"),
+        ([0.3, 1.0, 0.0, 1.0, 1.0], r"\[2\] \(launch_vx\) must lie in"),
+        ([0.3, 1.0, 3.0, 1.0, -0.5], r"\[4\] \(target_height\) must lie in"),
+        ([0.3, 1.0, 1e6, 1.0, 1.0], r"\[2\] \(launch_vx\).*fly at 1000000.00 m/s"),
+        ([0.3, 1.0, 3.0, -14.0, 1.0], r"physics step carries"),
+    ],
+)
+def test_bad_reset_conditions_raise(condition, message):
+    env = Tennis2DEnv()
+    with pytest.raises(ValueError, match=message):
+        env.reset(options={"condition": condition})
+
+
+def test_launch_rule_is_one_for_ranges_and_reset_conditions():
+    """The fastest launch the default ranges allow is accepted both ways, and a range or a
+    condition just past the speed limit is refused both ways."""
+    env = Tennis2DEnv()
+    court, arm = env.court, env.arm
+    limit = court.max_ball_speed(arm)
+    y = 1.0
+    vx = math.sqrt(limit**2 - 2.0 * court.gravity * (y - court.ball_radius)) - 1e-6
+    Tennis2DEnv(launch_x=(0.3, 0.3), launch_y=(y, y), launch_vx=(vx, vx), launch_vy=(0.0, 0.0))
+    env.reset(options={"condition": [0.3, y, vx, 0.0, 1.0]})
+    with pytest.raises(ValueError, match="physics step carries"):
+        Tennis2DEnv(launch_y=(y, y), launch_vx=(vx + 1e-3, vx + 1e-3), launch_vy=(0.0, 0.0))
+    with pytest.raises(ValueError, match="physics step carries"):
+        env.reset(options={"condition": [0.3, y, vx + 1e-3, 0.0, 1.0]})
+
+
 def test_bad_reset_options_raise():
     env = Tennis2DEnv()
-    with pytest.raises(ValueError, match="condition"):
-        env.reset(options={"condition": [0.3, 1.0, 3.0]})
-    with pytest.raises(ValueError, match="inside the court"):
-        env.reset(options={"condition": [-1.0, 1.0, 3.0, 1.0, 1.0]})
     with pytest.raises(ValueError, match="joint limits"):
         env.reset(options={"joint_angles": [10.0, 0.0, 0.0, 0.0]})
     with pytest.raises(ValueError, match="unknown reset options"):
         env.reset(options={"speed": 3})
+
+
+def test_step_and_render_before_reset_raise_reset_needed():
+    env = Tennis2DEnv(render_mode="rgb_array")
+    with pytest.raises(gym.error.ResetNeeded, match="before calling reset"):
+        env.step(env.action_space.sample())
+    with pytest.raises(gym.error.ResetNeeded, match="before calling reset"):
+        env.render()
+    env.close()
+
+
+@pytest.mark.parametrize("control", ["velocity", "pose"])
+@pytest.mark.parametrize("n_joints", [3, 5, 7])
+def test_ball_never_leaves_the_court_at_any_arm_speed(n_joints, control):
+    """Random play with arms fast enough to hit the ball at hundreds of m/s: the ball centre
+    never passes the wall, the floor or the out line, and every terminated episode says which
+    boundary ended it, with the ball put where it struck (one radius from the line)."""
+    env = Tennis2DEnv(n_joints=n_joints, control=control, max_joint_speed=100.0)
+    court, r = env.court, env.court.ball_radius
+    rng = np.random.default_rng(n_joints)
+    ends, fastest = set(), 0.0
+    for episode in range(60):
+        env.reset(seed=episode)
+        for _ in range(150):
+            action = rng.uniform(-1, 1, n_joints).astype(np.float32)
+            obs, _, terminated, _, info = env.step(action)
+            x, y, vx, vy = env.ball_state
+            fastest = max(fastest, math.hypot(vx, vy))
+            assert 0.0 <= x <= court.width and y >= 0.0, (episode, x, y)
+            np.testing.assert_array_equal(obs[3 * n_joints : 3 * n_joints + 2], np.float32([x, y]))
+            if terminated:
+                boundary = info["terminated_by"]
+                distance = {"floor": y, "wall": x, "out": court.width - x}[boundary]
+                assert distance == pytest.approx(r, abs=1e-9)
+                if boundary == "wall" and info["bat_contact"]:
+                    assert info["wall_impact_height"] == y
+                ends.add(boundary)
+                break
+            assert info["terminated_by"] == ""
+    assert ends == {"floor", "wall", "out"}
+    assert fastest > 50.0  # balls faster than the old physics could hold were played
 
 
 def test_velocity_control_moves_joints_and_stops_at_limits():

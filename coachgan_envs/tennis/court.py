@@ -8,26 +8,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from coachgan_envs.checks import check_int, check_number
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int, check_number, check_range
 
 #: Names of the entries of a launch condition vector, the condition ``c`` of CoachGAN.
 CONDITION_NAMES = ("launch_x", "launch_y", "launch_vx", "launch_vy", "target_height")
-
-
-def _check_range(name: str, value: Any) -> tuple[float, float]:
-    try:
-        low, high = (float(v) for v in value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}") from exc
-    if not (math.isfinite(low) and math.isfinite(high)) or low > high:
-        raise ValueError(
-            f"{name} must be a finite (low, high) pair with low <= high, got {value!r}"
-        )
-    return low, high
 
 
 @dataclass(frozen=True)
@@ -45,8 +33,15 @@ class Court:
         ball_elasticity, bat_elasticity, wall_elasticity: pymunk elasticities; a collision uses
             the product of the two shapes' values.
         dt: duration of one control step (one ``env.step``).
-        substeps: physics steps per control step; the fastest ball and the fastest bat move
-            less than a contact diameter per physics step, so the ball cannot tunnel.
+        substeps: physics steps per control step.
+
+    The wall, the floor and the out line are tested as half-planes after every physics step
+    (the ball centre closer than ``ball_radius`` to the line, or past it): the ball moves in a
+    straight line within a step, so the env finds where it crossed exactly and ends the episode
+    there, at any speed. Only the arm's contacts are pymunk's, found where the ball overlaps a
+    link or the bat at the end of a physics step: a ball moving less than ``ball_radius`` plus
+    the arm's thinnest radius per physics step (:meth:`max_ball_speed`) cannot pass through a
+    held arm, which bounds the launches (:func:`check_launches`).
     """
 
     width: float = 4.2
@@ -72,10 +67,62 @@ class Court:
     def substep_dt(self) -> float:
         return self.dt / self.substeps
 
+    def max_ball_speed(self, arm: ArmSpec) -> float:
+        """Fastest ball (m/s) whose contacts with a held ``arm`` the physics step resolves: it
+        moves at most ``ball_radius`` plus the arm's thinnest radius per physics step."""
+        return (self.ball_radius + min(arm.link_radius, arm.bat_radius)) / self.substep_dt
+
+
+def check_launches(
+    court: Court,
+    arm: ArmSpec,
+    low: np.ndarray,
+    high: np.ndarray,
+    names: tuple[str, ...] = CONDITION_NAMES,
+) -> None:
+    """Refuse launch conditions the court cannot play, for every condition in the box
+    ``[low, high]`` of ``(x, y, vx, vy, target_height)`` (one condition: ``low == high``).
+
+    A launch starts inside the court, above the floor and between the wall and the arm's base
+    (``ball_radius < x < base x``, ``y > ball_radius``), moves towards the arm (``vx > 0``), at a
+    speed the physics can carry: the fastest it flies before it lands,
+    ``sqrt(vx^2 + vy^2 + 2 g (y - ball_radius))``, is at most ``court.max_ball_speed(arm)``; its
+    target is on the wall (``target_height > 0``).
+
+    Raises:
+        ValueError: naming the entry (from ``names``) and the allowed range.
+    """
+    r, base_x = court.ball_radius, arm.base[0]
+    bounds = {  # entry index: (lowest allowed, highest allowed), both exclusive
+        0: (r, base_x),
+        1: (r, math.inf),
+        2: (0.0, math.inf),
+        4: (0.0, math.inf),
+    }
+    for i, (lowest, highest) in bounds.items():
+        if not (low[i] > lowest and high[i] < highest):
+            value = low[i] if low[i] == high[i] else (low[i], high[i])
+            raise ValueError(
+                f"{names[i]} must lie in ({lowest:g}, {highest:g}), got {value}: a launch starts "
+                "inside the court, above the floor, between the wall and the arm, moves towards "
+                "the arm and aims at the wall above the floor"
+            )
+    vy = max(abs(low[3]), abs(high[3]))
+    speed = math.sqrt(high[2] ** 2 + vy**2 + 2.0 * court.gravity * (high[1] - r))
+    limit = court.max_ball_speed(arm)
+    if speed > limit:
+        raise ValueError(
+            f"{names[2]}, {names[3]} and {names[1]} let the ball fly at {speed:.2f} m/s before "
+            f"it lands, above the {limit:.2f} m/s the physics step carries (the ball may move "
+            "ball_radius plus the arm's thinnest radius per physics step); lower them or use "
+            "more physics substeps"
+        )
+
 
 @dataclass(frozen=True)
 class LaunchRanges:
-    """Uniform ranges the launch condition is drawn from at every reset.
+    """Uniform ranges the launch condition is drawn from at every reset; the env refuses
+    ranges its court cannot play (:func:`check_launches`).
 
     Args:
         x, y: launch position of the ball (near the wall).
@@ -92,11 +139,7 @@ class LaunchRanges:
     def __post_init__(self) -> None:
         names = {"x": "launch_x", "y": "launch_y", "vx": "launch_vx", "vy": "launch_vy"}
         for field, public in {**names, "target_height": "target_height"}.items():
-            object.__setattr__(self, field, _check_range(public, getattr(self, field)))
-        if self.vx[0] <= 0:
-            raise ValueError(f"launch_vx must be > 0 (towards the arm), got {self.vx}")
-        if self.y[0] <= 0 or self.target_height[0] <= 0:
-            raise ValueError("launch_y and target_height must lie above the floor (> 0)")
+            object.__setattr__(self, field, check_range(public, getattr(self, field)))
 
         bounds = np.array([self.x, self.y, self.vx, self.vy, self.target_height])
         bounds.flags.writeable = False

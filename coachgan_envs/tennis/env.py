@@ -14,16 +14,20 @@ from gymnasium import spaces
 
 from coachgan_envs.arm import DEFAULT_BAT_LENGTH, ArmSpec
 from coachgan_envs.checks import check_int, check_number
-from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
+from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges, check_launches
 
 # Collision types of the pymunk shapes.
-_BALL, _BAT, _LINK, _FLOOR, _WALL, _OUT = range(1, 7)
+_BALL, _BAT, _LINK = range(1, 4)
 _CONTROLS = ("velocity", "pose")
-_TERMINAL = frozenset({_FLOOR, _WALL, _OUT})
 _set_position = pymunk.Body.position.fset
 _set_angle = pymunk.Body.angle.fset
 _set_velocity = pymunk.Body.velocity.fset
 _set_angular_velocity = pymunk.Body.angular_velocity.fset
+# Chipmunk's own step and position getter, called directly in the physics loop: pymunk's
+# wrappers cost more than the step itself for this small world, and they only add the
+# bookkeeping of bodies added or removed during a step, which this env never does.
+_space_step = pymunk._chipmunk.lib.cpSpaceStep
+_body_position = pymunk._chipmunk.lib.cpBodyGetPosition
 
 
 N_CONDITION = len(CONDITION_NAMES)
@@ -89,14 +93,19 @@ class Tennis2DEnv(gym.Env):
 
     ## Episode end
 
-    Terminated when the ball touches the floor, leaves the court behind the arm (``x > 4.2``) or
-    strikes the wall; truncated by the ``TimeLimit`` of the registered id after 150 steps (3 s).
+    Terminated when the ball touches the floor, leaves the court behind the arm (its centre
+    within a radius of the out line ``x = 4.2``) or strikes the wall, whatever its speed: the
+    boundaries are tested as half-planes after every physics step, the episode ends at the exact
+    crossing, and the last observation shows the ball where it struck, with the velocity it
+    struck with; ``info["terminated_by"]`` says which (``"floor"``, ``"wall"`` or ``"out"``).
+    Truncated by the ``TimeLimit`` of the registered id after 150 steps (3 s).
 
     ## Info: the intermediate state variables (ISV)
 
     Always: ``condition``, ``bat_contact`` and ``contact_step`` (first bat contact and its env
     step, -1 before), ``intercepted`` (the ball's first contact with the arm was the bat),
-    ``is_success`` (intercepted and returned to the wall) and the reward terms. From the first
+    ``is_success`` (intercepted and returned to the wall), ``terminated_by`` (``""`` until the
+    episode terminates) and the reward terms. From the first
     bat contact on: ``bat_position`` (bat centre at that contact), ``contact_joint_angles`` and
     ``rebound_velocity`` (ball velocity just after it). From the wall impact of a hit ball on:
     ``wall_impact_height``.
@@ -117,11 +126,17 @@ class Tennis2DEnv(gym.Env):
     - ``control`` (``"velocity"``): ``"velocity"`` or ``"pose"``, see above.
     - ``render_mode`` (``None``): ``None``, ``"human"`` (a window) or ``"rgb_array"``.
     - ``launch_x``, ``launch_y``, ``launch_vx``, ``launch_vy``, ``target_height``: ``(low, high)``
-      uniform ranges of the launch condition (defaults in :class:`LaunchRanges`).
+      uniform ranges of the launch condition (defaults in :class:`LaunchRanges`). Every launch
+      they allow must start inside the court between the wall and the arm, above the floor, move
+      towards the arm at a speed the physics step carries, and aim at the wall above the floor
+      (:func:`~coachgan_envs.tennis.court.check_launches`; ``ValueError`` naming the entry
+      otherwise). ``options["condition"]`` at reset follows the same rule.
     - ``alpha`` (0.01), ``beta`` (1.0), ``gamma`` (2.0), ``height_threshold`` (0.3 m): reward
       constants of eq. 6; ``contact_bonus`` (0.0): reward for intercepting the ball.
     - ``max_joint_speed`` (8.0 rad/s): the speed of a joint at action 1 (velocity control), the
-      controller's speed limit (pose control).
+      controller's speed limit (pose control). Any finite speed keeps the ball in the court; the
+      arm's contacts are resolved at the end of each physics step, so a bat swung faster than
+      its contact width (about 0.12 m) per physics step can pass by a ball it would have hit.
     - ``reset_noise_scale`` (0.05 rad): uniform noise added to the rest pose (arm straight up)
       at reset.
     - ``physics_substeps`` (5): pymunk steps per 0.02 s control step.
@@ -154,6 +169,10 @@ class Tennis2DEnv(gym.Env):
         physics_substeps: int = 5,
     ) -> None:
         check_int("n_joints", n_joints)
+        if link_lengths is not None and np.ndim(link_lengths) != 1:
+            raise ValueError(
+                f"link_lengths must be a sequence of one length per joint, got {link_lengths!r}"
+            )
         if link_lengths is not None and len(link_lengths) != n_joints:
             raise ValueError(
                 f"link_lengths must have one entry per joint (n_joints={n_joints}), "
@@ -185,6 +204,7 @@ class Tennis2DEnv(gym.Env):
         self.launch_ranges = LaunchRanges(
             x=launch_x, y=launch_y, vx=launch_vx, vy=launch_vy, target_height=target_height
         )
+        check_launches(self.court, self.arm, self.launch_ranges.low, self.launch_ranges.high)
         self.control = control
         self.render_mode = render_mode
         self.alpha, self.beta, self.gamma = float(alpha), float(beta), float(gamma)
@@ -216,6 +236,13 @@ class Tennis2DEnv(gym.Env):
         self._q: list[float] = self._rest_pose.tolist()
         self._qdot: list[float] = [0.0] * n
         self._n_dynamic = 3 * n + 4  # observation entries that change within an episode
+        # Farthest point of each link's shapes from its joint, and the relative travel per
+        # physics step under which the ball cannot pass through a link or the bat.
+        arm = self.arm
+        extents = [length + arm.link_radius for length in arm.link_lengths]
+        extents[-1] += arm.bat_length + arm.bat_radius - arm.link_radius
+        self._link_extents = extents
+        self._contact_margin = self.court.max_ball_speed(arm) * self.court.substep_dt
         self._condition = self.launch_ranges.low.copy()
         self._trail: deque[tuple[float, float]] = deque(maxlen=150)
         self._touched: set[int] = set()  # collision types the ball began touching this substep
@@ -253,16 +280,8 @@ class Tennis2DEnv(gym.Env):
         space.collision_bias = 1.0
         # The spatial hash is rebuilt every step, so unlike the default tree it has no history.
         space.use_spatial_hash(0.7, 64)
-        static = space.static_body
-        floor = pymunk.Segment(static, (0.0, 0.0), (court.width, 0.0), 0.0)
-        wall = pymunk.Segment(static, (0.0, 0.0), (0.0, 20.0), 0.0)
-        out = pymunk.Segment(static, (court.width, 0.0), (court.width, 20.0), 0.0)
-        out.sensor = True
-        floor.elasticity, wall.elasticity = 0.5, court.wall_elasticity
-        for shape, kind in ((floor, _FLOOR), (wall, _WALL), (out, _OUT)):
-            shape.collision_type = kind
-        space.add(floor, wall, out)
-
+        # The court's boundaries are not pymunk shapes: a thin segment lets a fast ball pass in
+        # one physics step. ``_boundary_crossing`` tests them as half-planes after every step.
         self._space = space
         links = []
         for i, length in enumerate(arm.link_lengths):
@@ -346,8 +365,7 @@ class Tennis2DEnv(gym.Env):
         self._ball_obs = [x, y, vx, vy]  # the ball starts at its launch condition
 
         self._step_count = 0
-        self._substep_count = 0
-        self._first_arm_contact = -1
+        self._arm_touched = False
         self._touched.clear()
         # The ISV part of info: an event's entries appear once it happened (no NaN placeholders).
         self._isv = {
@@ -356,6 +374,7 @@ class Tennis2DEnv(gym.Env):
             "contact_step": -1,
             "intercepted": False,
             "is_success": False,
+            "terminated_by": "",
         }
         self._trail.clear()
         self._trail.append((x, y))
@@ -365,6 +384,8 @@ class Tennis2DEnv(gym.Env):
         return self._get_obs(), self._get_info(0.0, 0.0, 0.0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._space is None:
+            raise gym.error.ResetNeeded("Cannot call Tennis2DEnv.step() before calling reset()")
         a = self._check_action(action)
         q0, dt, m = self._q, self.court.dt, self._max_delta
         if self.control == "velocity":
@@ -378,22 +399,27 @@ class Tennis2DEnv(gym.Env):
                 for q, u, lo, half in zip(q0, a, self._low, self._half_range, strict=True)
             ]
         qdot = [(end - start) / dt for start, end in zip(q0, q1, strict=True)]
-        self._set_arm_motion(q1)
-
-        terminated = False
-        wall_hit = False
+        n_steps = self._set_arm_motion(q1)
+        terminated = wall_hit = False
         was_intercepted = self._isv["intercepted"]
-        h = self.court.substep_dt
-        for j in range(self.court.substeps):
-            self._space.step(h)
+        h, space, ball = dt / n_steps, self._space._space, self._ball._body
+        low, high = self.court.ball_radius, self.court.width - self.court.ball_radius
+        x, y = self._ball_obs[0], self._ball_obs[1]
+        for j in range(n_steps):
+            _space_step(space, h)
             if self._touched:
                 t = (j + 1) * h
-                q = np.array([start + v * t for start, v in zip(q0, qdot, strict=True)])
-                terminated, wall_hit = self._handle_contacts(q)
+                self._record_arm_contacts(
+                    [start + v * t for start, v in zip(q0, qdot, strict=True)]
+                )
                 self._touched.clear()
-                if terminated:
-                    break
-            self._substep_count += 1
+            x0, y0 = x, y
+            position = _body_position(ball)
+            x, y = position.x, position.y
+            if x < low or y < low or x > high:
+                wall_hit = self._end_flight(x0, y0, x, y)
+                terminated = True
+                break
         self._q, self._qdot = q1, qdot
         self._step_count += 1
 
@@ -413,26 +439,48 @@ class Tennis2DEnv(gym.Env):
         reward = reward_height + reward_contact + reward_wall
         return self._get_obs(), reward, terminated, False, info
 
-    def _handle_contacts(self, q: np.ndarray) -> tuple[bool, bool]:
-        """Record the ISV events of one physics step (the arm in pose ``q``); return
-        ``(terminated, wall_hit)``."""
+    def _record_arm_contacts(self, q: list[float]) -> None:
+        """Record the ISV events of the arm contacts of one physics step (the arm in pose ``q``)."""
         touched, isv = self._touched, self._isv
         bat = _BAT in touched
-        if self._first_arm_contact < 0 and (bat or _LINK in touched):
-            self._first_arm_contact = self._substep_count
+        if not self._arm_touched and (bat or _LINK in touched):
+            self._arm_touched = True
             isv["intercepted"] = bat
         if bat and not isv["bat_contact"]:
+            q = np.array(q)
             isv["bat_contact"] = True
             isv["contact_step"] = self._step_count
-            isv["contact_joint_angles"] = q.copy()
+            isv["contact_joint_angles"] = q
             isv["bat_position"] = self.arm.bat_position(q)
             isv["rebound_velocity"] = np.array(self._ball.velocity)
-        wall_hit = _WALL in touched and isv["bat_contact"]
+
+    def _end_flight(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """End the flight at the first court boundary the ball centre crossed on its way from
+        ``(x0, y0)`` to ``(x1, y1)`` in the last physics step; return whether it was a wall hit
+        of a batted ball.
+
+        The ball moves in a straight line within a physics step, so the crossing is found
+        exactly, at any speed; the ball is put where it struck (its centre one radius from the
+        boundary), with the velocity it struck with.
+        """
+        r, width = self.court.ball_radius, self.court.width
+        crossings = []  # (fraction of the step, boundary)
+        if y1 < r:
+            crossings.append(((y0 - r) / (y0 - y1), "floor"))
+        if x1 < r:
+            crossings.append(((x0 - r) / (x0 - x1), "wall"))
+        if x1 > width - r:
+            crossings.append(((width - r - x0) / (x1 - x0), "out"))
+        t, boundary = min(crossings)
+        x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+        _set_position(self._ball, (x, y))
+        isv = self._isv
+        isv["terminated_by"] = boundary
+        wall_hit = boundary == "wall" and isv["bat_contact"]
         if wall_hit:
-            isv["wall_impact_height"] = self._ball.position.y
+            isv["wall_impact_height"] = y
             isv["is_success"] = isv["intercepted"]
-        terminated = bool(touched & _TERMINAL)
-        return terminated, wall_hit
+        return wall_hit
 
     def _link_frames(self, q: list[float]) -> list[tuple[float, float, float]]:
         """``(x, y, absolute angle)`` of the start of every link for pose ``q``: the forward
@@ -445,18 +493,35 @@ class Tennis2DEnv(gym.Env):
             y += length * math.sin(angle)
         return frames
 
-    def _set_arm_motion(self, q1: list[float]) -> None:
+    def _set_arm_motion(self, q1: list[float]) -> int:
         """Move every link along the chord from its FK pose for the current pose to its FK pose
-        for ``q1`` over one control step; pymunk integrates the motion (and uses the link
-        velocities in the collision response)."""
+        for ``q1`` over one control step (pymunk integrates the motion and uses the link
+        velocities in the collision response); return the number of physics steps it needs.
+
+        That is ``court.substeps``, or more while a link that can reach the ball in this step
+        moves fast relative to it: no point of such a link moves more than a contact margin
+        (:meth:`Court.max_ball_speed` times the physics step) relative to the ball per physics
+        step, so the ball cannot pass through it. A held arm with a ball the launch rule allows
+        keeps ``court.substeps``, the physics step of the batched interception check.
+        """
         frames0, self._frames = self._frames, self._link_frames(q1)
-        inv_dt = 1.0 / self.court.dt
+        dt = self.court.dt
+        inv_dt = 1.0 / dt
+        bx, by, bvx, bvy = self._ball_obs
+        ball_travel = math.hypot(bvx, bvy) * dt
+        reach = self.court.ball_radius + ball_travel
+        travel = 0.0  # the largest relative travel of a link that can reach the ball
         # The property setters called directly skip pymunk's slow __setattr__ hook.
-        for body, (x0, y0, a0), (x1, y1, a1) in zip(
-            self._links, frames0, self._frames, strict=True
+        for body, (x0, y0, a0), (x1, y1, a1), extent in zip(
+            self._links, frames0, self._frames, self._link_extents, strict=True
         ):
-            _set_velocity(body, ((x1 - x0) * inv_dt, (y1 - y0) * inv_dt))
-            _set_angular_velocity(body, (a1 - a0) * inv_dt)
+            dx, dy, da = x1 - x0, y1 - y0, a1 - a0
+            _set_velocity(body, (dx * inv_dt, dy * inv_dt))
+            _set_angular_velocity(body, da * inv_dt)
+            link_travel = math.hypot(dx, dy) + abs(da) * extent
+            if math.hypot(bx - x0, by - y0) < extent + link_travel + reach:
+                travel = max(travel, link_travel + ball_travel)
+        return max(self.court.substeps, math.ceil(travel / self._contact_margin))
 
     def _place_arm(self) -> None:
         """Put every link at rest at its FK pose for the current pose."""
@@ -509,12 +574,8 @@ class Tennis2DEnv(gym.Env):
                 f"options['condition'] must be {N_CONDITION} finite numbers "
                 f"{CONDITION_NAMES}, got {condition!r}"
             )
-        r = self.court.ball_radius
-        if not (r < c[0] < self.court.width - r and c[1] > r):
-            raise ValueError(
-                f"options['condition'] must launch the ball inside the court "
-                f"({r} < x < {self.court.width - r}, y > {r}), got x={c[0]}, y={c[1]}"
-            )
+        names = tuple(f"options['condition'][{i}] ({n})" for i, n in enumerate(CONDITION_NAMES))
+        check_launches(self.court, self.arm, c, c, names)
         return c
 
     def _check_pose(self, joint_angles: Any) -> np.ndarray:
@@ -541,6 +602,8 @@ class Tennis2DEnv(gym.Env):
                 'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
             )
             return None
+        if self._space is None:
+            raise gym.error.ResetNeeded("Cannot call Tennis2DEnv.render() before calling reset()")
         if self._renderer is None:
             from coachgan_envs.tennis.render import CourtRenderer
 
