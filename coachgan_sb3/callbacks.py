@@ -6,6 +6,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from coachgan_envs.checks import check_int
 from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.wrappers import ISVRecorder
 from coachgan_sb3.gan import ConditionalWGANGP
 
 
@@ -21,11 +22,11 @@ class TeacherTrainingCallback(BaseCallback):
 
     Args:
         teacher: the :class:`ConditionalWGANGP` to train.
-        train_freq: callback calls (env steps of one env) between trainings.
-        gradient_steps: teacher generator steps per training.
-        min_rows: rows needed before the first training.
+        train_freq: callback calls (env steps of one env) between trainings, >= 1.
+        gradient_steps: teacher generator steps per training, >= 1.
+        min_rows: rows needed before the first training, >= 1.
         keep: ``"success"`` (intercepted and returned to the wall) or ``"intercepted"``.
-        recent: train on at most this many of the newest rows (``None``: all). The expert
+        recent: train on at most this many (>= 1) of the newest rows (``None``: all). The expert
             improves while it learns; its early episodes show a worse player.
         verbose: 0 silent, 1 a line per training.
     """
@@ -49,6 +50,8 @@ class TeacherTrainingCallback(BaseCallback):
             ("min_rows", min_rows),
         ):
             check_int(name, value)
+        if recent is not None:
+            check_int("recent", recent)
         self.teacher, self.train_freq, self.gradient_steps = teacher, train_freq, gradient_steps
         self.min_rows, self.keep, self.recent = min_rows, keep, recent
         self.dataset: ISVDataset | None = None
@@ -56,6 +59,13 @@ class TeacherTrainingCallback(BaseCallback):
         self._seen: list[int] = []
 
     def _init_callback(self) -> None:
+        # Refused here, when learning starts, rather than at the first training
+        if not all(self.training_env.env_is_wrapped(ISVRecorder)):
+            raise ValueError(
+                "TeacherTrainingCallback reads the episodes of every env of the algorithm: wrap "
+                "each of them in coachgan_envs.wrappers.ISVRecorder, e.g. "
+                "ISVRecorder(gym.make('Tennis2D-v0', control='pose'))"
+            )
         self._seen = [0] * self.training_env.num_envs
 
     def gather(self) -> ISVDataset | None:

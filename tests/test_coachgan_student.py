@@ -1,12 +1,16 @@
 """CoachGANStudent on the SB3 API, with a small teacher trained on intercepting poses."""
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 from helpers import StepCounter
-from stable_baselines3 import PPO
+from stable_baselines3 import PPO, TD3
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
 
 import coachgan_envs  # noqa: F401
 from coachgan_envs import ArmSpec, LaunchRanges
@@ -17,7 +21,8 @@ from coachgan_sb3.coachgan import CoachGANStudent
 from coachgan_sb3.evaluation import interception_score, play_held_poses, student_poses
 from coachgan_sb3.expert import held_bat_rebounds
 from coachgan_sb3.gan import ConditionalWGANGP
-from coachgan_sb3.isv import LearnedFK
+from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor
+from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 
 @pytest.fixture(scope="module")
@@ -152,14 +157,60 @@ def test_learned_isv_map_is_accepted_and_saved(teacher, tmp_path):
     assert torch.equal(loaded.isv_map(None, q), fk(None, q))
 
 
+def small_teacher(condition_dim=5, sample_dim=2, **kwargs) -> ConditionalWGANGP:
+    return ConditionalWGANGP(condition_dim, sample_dim, hidden=(8,), **kwargs)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
     [
         ({"loss": "l1"}, ValueError, "loss"),
-        ({"learning_rate": -1.0}, ValueError, "learning_rate"),
-        ({"batch_size": 0}, ValueError, "batch_size"),
+        ({"learning_rate": -1.0}, ValueError, "learning_rate must be > 0"),
+        ({"learning_rate": math.inf}, ValueError, "learning_rate must be finite"),
+        ({"learning_rate": lambda progress: 0.0}, ValueError, r"learning_rate\(1.0\) must be > 0"),
+        ({"batch_size": 0}, ValueError, "batch_size must be an integer >= 1"),
+        ({"n_conditions": 2.5}, ValueError, "n_conditions must be an integer >= 1"),
+        ({"stats_window_size": 0}, ValueError, "stats_window_size must be an integer >= 1"),
+        ({"seed": 1.5}, ValueError, "seed must be an integer"),
         ({"isv_map": "magic"}, ValueError, "isv_map"),
         ({"teacher": "not a teacher"}, TypeError, "teacher"),
+        ({"policy_kwargs": {"net_arch": [64, 0]}}, ValueError, r"net_arch\[1\] must be an int"),
+        ({"policy_kwargs": {"latent_dim": 0}}, ValueError, "latent_dim must be an integer >= 1"),
+        (
+            {"teacher": small_teacher(condition_dim=4)},
+            ValueError,
+            r"teacher's condition_dim \(4\) must equal the env's condition size \(5",
+        ),
+        (
+            {"teacher": small_teacher(sample_dim=3)},
+            ValueError,
+            r"isv_map gives ISV of size 2, the teacher judges ISV of size 3",
+        ),
+        (
+            {"isv_map": AnalyticFK(ArmSpec.default(4))},
+            ValueError,
+            r"isv_map's AnalyticFK is built for another arm than the env's: n_joints 4 against 5",
+        ),
+        (
+            {"isv_map": AnalyticFK(ArmSpec(link_lengths=(0.25,) * 5))},
+            ValueError,
+            r"AnalyticFK is built for another arm than the env's: link_lengths \[0.25, ",
+        ),
+        (
+            {"isv_map": LearnedFK(ArmSpec.default(4), hidden=(8,))},
+            ValueError,
+            "isv_map's LearnedFK is built for another arm than the env's: n_joints 4 against 5",
+        ),
+        (
+            {"isv_map": ISVChain(LearnedFK(ArmSpec.default(6), hidden=(8,)), ReboundPredictor())},
+            ValueError,
+            "isv_map's LearnedFK is built for another arm",
+        ),
+        (
+            {"loss": "distance", "teacher": small_teacher(latent_dim=8)},
+            ValueError,
+            r"latent_dim \(16\) must equal the teacher's \(8\)",
+        ),
     ],
 )
 def test_bad_arguments_raise(kwargs, error, match):
@@ -167,15 +218,100 @@ def test_bad_arguments_raise(kwargs, error, match):
         CoachGANStudent("MlpPolicy", student_env(), **kwargs)
 
 
-def test_velocity_control_env_is_refused():
-    with pytest.raises(ValueError, match="control='pose'"):
-        CoachGANStudent("MlpPolicy", gym.make("Tennis2D-v0", control="velocity"))
+def test_matching_teacher_and_isv_maps_are_accepted():
+    arm = ArmSpec.default(5)
+    rebound = ISVChain(AnalyticFK(arm), ReboundPredictor(hidden=(8,)))
+    for isv_map in (
+        "analytic",
+        AnalyticFK(arm, point="bat_tip"),
+        LearnedFK(arm, hidden=(8,)),
+        rebound,
+    ):
+        student = CoachGANStudent(
+            "MlpPolicy", student_env(), teacher=small_teacher(), isv_map=isv_map
+        )
+        c = torch.as_tensor(LaunchRanges().sample(np.random.default_rng(0), 4), dtype=torch.float32)
+        loss, score = student.student_loss(c, torch.randn(4, 16))
+        assert score.shape == (4,) and torch.isfinite(loss)
+
+
+@pytest.mark.parametrize(
+    ("make_env", "match"),
+    [
+        (lambda: gym.make("Tennis2D-v0", control="velocity"), "control='pose'"),
+        (
+            lambda: gym.make("Pendulum-v1"),
+            r"needs a pose-control arm env.*control \('pose'\), arm \(an ArmSpec\) and "
+            r"condition_space \(a Box\).*has no control, arm, condition_space",
+        ),
+        (lambda: gym.make("CartPole-v1"), "needs a pose-control arm env"),
+        (
+            lambda: VecNormalize(make_vec_env("Tennis2D-v0", env_kwargs={"control": "pose"})),
+            r"VecNormalize.*raw conditions.*never steps.*without VecNormalize",
+        ),
+        (
+            lambda: make_vec_env("Tennis2D-v0", n_envs=2, env_kwargs={"control": "pose"}),
+            "one env, got a VecEnv of 2",
+        ),
+    ],
+)
+def test_envs_the_student_cannot_use_are_refused(make_env, match):
+    with pytest.raises(ValueError, match=match):
+        CoachGANStudent("MlpPolicy", make_env())
+
+
+def test_env_is_needed_to_build_a_student():
+    with pytest.raises(ValueError, match="needs an env"):
+        CoachGANStudent("MlpPolicy", None)
 
 
 def test_learning_without_teacher_raises():
     student = CoachGANStudent("MlpPolicy", student_env())
     with pytest.raises(ValueError, match="teacher"):
         student.learn(10)
+
+
+def test_learning_from_a_never_fitted_teacher_raises():
+    teacher = small_teacher()
+    # Accepted at construction: it may be fitted before the student learns
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher)
+    with pytest.raises(ValueError, match=r"teacher has never been fitted.*teacher.fit"):
+        student.learn(10)
+    assert student.num_timesteps == 0
+
+
+def test_load_and_set_env_refuse_an_env_of_another_arm(teacher, tmp_path):
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
+    student.save(tmp_path / "student.zip")
+    other = gym.make("Tennis2D-v0", n_joints=5, link_lengths=[0.25] * 5, control="pose")
+    match = r"env's arm differs from the student's: link_lengths \[0.25, .*\] against \[0.3, "
+    with pytest.raises(ValueError, match=match):
+        CoachGANStudent.load(tmp_path / "student.zip", env=other)
+    with pytest.raises(ValueError, match=match):
+        student.set_env(other)
+    assert student.env.get_attr("arm")[0].link_lengths == (0.3,) * 5  # left as it was
+    # An env of the same arm is taken, and its resets give the conditions
+    loaded = CoachGANStudent.load(tmp_path / "student.zip", env=student_env())
+    loaded.learn(5)
+    assert loaded.num_timesteps == 5 and loaded._conditions.shape == (4096, 5)
+
+
+def test_learning_after_loading_without_env_says_how_to_give_one(tmp_path, teacher):
+    CoachGANStudent("MlpPolicy", student_env(), teacher=teacher).save(tmp_path / "student.zip")
+    loaded = CoachGANStudent.load(tmp_path / "student.zip")
+    with pytest.raises(ValueError, match=r"pass env= to CoachGANStudent.load, or call set_env"):
+        loaded.learn(10)
+
+
+def test_loading_another_algorithms_file_is_refused(tmp_path):
+    for algo, name in ((ModelBasedDDPG, "ModelBasedDDPG"), (TD3, "TD3")):
+        algo("MlpPolicy", "Pendulum-v1", policy_kwargs={"net_arch": [8]}).save(tmp_path / name)
+        with pytest.raises(
+            ValueError,
+            match=rf"{name} holds a model whose policy is .* not a CoachGANStudent: load it with "
+            rf".*\b{name}.load",
+        ):
+            CoachGANStudent.load(tmp_path / name)
 
 
 def test_teacher_training_callback_trains_during_ppo():
@@ -189,6 +325,16 @@ def test_teacher_training_callback_trains_during_ppo():
     assert callback.n_trainings >= 2  # during learning and once more at its end
     assert len(callback.dataset) == env.dataset().intercepted_only().__len__()
     assert bool(teacher.fitted) and teacher.history["step"][-1] == 5 * callback.n_trainings
+
+
+def test_teacher_training_callback_needs_isv_recorders():
+    model = PPO("MlpPolicy", gym.make("Tennis2D-v0", control="pose"), n_steps=64, batch_size=64)
+    callback = TeacherTrainingCallback(small_teacher(), train_freq=32)
+    with pytest.raises(ValueError, match=r"coachgan_envs.wrappers.ISVRecorder"):
+        model.learn(64, callback=callback)
+    assert model.num_timesteps == 0
+    with pytest.raises(ValueError, match="recent must be an integer >= 1"):
+        TeacherTrainingCallback(small_teacher(), recent=0)
 
 
 def test_held_bat_rebounds_replay_contacts():

@@ -11,6 +11,7 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 
+from coachgan_envs.checks import check_int, check_ints
 from coachgan_sb3.gan import mlp
 
 ObsType = TypeVar("ObsType", np.ndarray, torch.Tensor)
@@ -53,16 +54,16 @@ class CoachGANPolicy(BasePolicy):
         action_space: the env's pose action space, ``Box(-1, 1, (n_joints,))``.
         lr_schedule: learning rate schedule of the generator's optimiser.
         condition_low, condition_high: bounds of the condition (the env's ``condition_space``).
-        net_arch: hidden layer widths (paper: two layers of 128 ReLU units).
-        latent_dim: size of the noise ``z`` (paper: 16).
+        net_arch: hidden layer widths, each >= 1 (paper: two layers of 128 ReLU units).
+        latent_dim: size of the noise ``z``, >= 1 (paper: 16).
         optimizer_class, optimizer_kwargs: the generator's optimiser.
         condition_slice: ``(start, stop)`` of the condition in the observation (the env's
             ``condition_slice``, e.g. PlanarReacher's target), ``stop - start`` equal to
             ``len(condition_low)``; ``None``: the last entries.
 
     Raises:
-        ValueError: for a non-flat observation space or a slice that does not fit it or the
-            condition bounds.
+        ValueError: for a non-flat observation space, a slice that does not fit it or the
+            condition bounds, or a layer width or ``latent_dim`` below 1.
     """
 
     def __init__(
@@ -89,7 +90,8 @@ class CoachGANPolicy(BasePolicy):
         high = np.asarray(condition_high, dtype=np.float32)
         self.condition_low, self.condition_high = low.tolist(), high.tolist()
         self.condition_slice = _check_condition_slice(condition_slice, observation_space, low.size)
-        self.net_arch, self.latent_dim = [int(w) for w in net_arch], int(latent_dim)
+        self.net_arch = list(check_ints("net_arch", net_arch))
+        self.latent_dim = check_int("latent_dim", latent_dim)
         self.register_buffer("condition_mid", torch.as_tensor((low + high) / 2))
         self.register_buffer("condition_half", torch.as_tensor(np.maximum((high - low) / 2, 1e-6)))
         self.generator = mlp(low.size + self.latent_dim, action_space.shape[0], self.net_arch)

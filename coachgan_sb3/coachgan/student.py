@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+import pathlib
 import time
 from typing import Any, ClassVar, TypeVar
 
@@ -11,6 +13,7 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize, is_vecenv_wrapped
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
@@ -18,15 +21,22 @@ from coachgan_envs.checks import check_int
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.gan import ConditionalWGANGP
 from coachgan_sb3.isv import AnalyticFK
-from coachgan_sb3.serialization import build_module, module_spec
-from coachgan_sb3.utils import frozen
+from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
+from coachgan_sb3.utils import check_base_arguments, check_env_to_learn, frozen
 
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
 LOSSES = ("normalized", "wgan", "distance")
+#: The attributes a student's env must have
+ENV_ATTRIBUTES = ("control", "arm", "condition_space")
 
 
-class CoachGANStudent(BaseAlgorithm):
+def _differences(ours: dict[str, Any], theirs: dict[str, Any]) -> str:
+    """``"key ours against theirs"`` for every entry that differs (two arms' ``to_dict()``)."""
+    return ", ".join(f"{k} {ours[k]} against {theirs[k]}" for k in ours if ours[k] != theirs[k])
+
+
+class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     """CoachGAN student (Mounsif et al., ICINCO 2020, eq. 3).
 
     A conditional generator ``G_S(c, z)`` proposes a pose for the student's arm for each task
@@ -40,7 +50,14 @@ class CoachGANStudent(BaseAlgorithm):
     :class:`~coachgan_envs.arm.ArmSpec`) and ``condition_space`` (a ``Box`` bounding the
     condition), and a flat ``Box`` observation holding the condition: at the entries
     ``condition_slice = (start, stop)`` when the env has that attribute (PlanarReacher: its
-    target), else in its last entries (Tennis2D).
+    target), else in its last entries (Tennis2D). A student learns for one arm: ``set_env`` and
+    ``load(path, env=...)`` refuse an env whose arm or condition space differs from its own.
+
+    The teacher, the ISV map and the env are held against each other at construction (and
+    load): the ISV map's kinematics must be of the env's arm, the teacher's ``condition_dim``
+    the env's condition size and its ISV size the ISV map's output size. A teacher that was
+    never fitted is accepted at construction (it may be fitted before the student learns) and
+    refused by ``learn``.
 
     One timestep of ``learn(total_timesteps)`` is one gradient step of the generator on a batch
     of ``batch_size`` (condition, noise) samples; callbacks are called once per gradient step
@@ -50,11 +67,16 @@ class CoachGANStudent(BaseAlgorithm):
         policy: ``"MlpPolicy"`` or a :class:`CoachGANPolicy` subclass.
         env: the student's env, a pose-control env as described above (e.g.
             ``gym.make("Tennis2D-v0", n_joints=5, control="pose")`` or
-            ``gym.make("PlanarReacher-v0", n_links=3, control="pose")``); one env, not several.
-        teacher: the trained :class:`ConditionalWGANGP` teacher (kept frozen). Needed to learn;
-            a loaded model carries its teacher.
-        isv_map: module ``(condition, joint_angles) -> isv`` matching the teacher's ISV, or
-            ``"analytic"`` for the analytic forward kinematics of the env's arm.
+            ``gym.make("PlanarReacher-v0", n_links=3, control="pose")``); one env, not several,
+            and not under ``VecNormalize`` (the teacher judges raw conditions, and the student
+            never steps its env, so there is nothing to normalise). ``None`` only when loading.
+        teacher: the trained :class:`ConditionalWGANGP` teacher (kept frozen), with
+            ``condition_dim`` the size of the env's condition and ISV of the ISV map's size.
+            Needed to learn, fitted by then; a loaded model carries its teacher.
+        isv_map: module ``(condition, joint_angles) -> isv`` matching the teacher's ISV, whose
+            kinematics (:class:`~coachgan_sb3.isv.AnalyticFK`, :class:`~coachgan_sb3.isv.LearnedFK`)
+            are of the env's arm, or ``"analytic"`` for the analytic forward kinematics of the
+            env's arm.
         loss: ``"wgan"`` (default): the WGAN generator loss ``-S``, ``S`` the teacher's score
             normalised so that expert ISV score 1 on average and uninformed guesses 0;
             ``"normalized"``: paper eq. 3, ``mean((S - 1)^2)``; ``"distance"``: the alternative
@@ -64,14 +86,15 @@ class CoachGANStudent(BaseAlgorithm):
             interception): a critic's score is unbounded, and eq. 3 stops pushing a student
             as soon as its score reaches the expert's *average*, parking it on the rim of the
             region the critic prefers rather than at its centre.
-        learning_rate: Adam learning rate (float or schedule).
-        batch_size: (condition, noise) samples per gradient step.
-        n_conditions: launch conditions drawn from the env by ``reset()`` before learning.
+        learning_rate: Adam learning rate, finite and > 0 (or a schedule, whose value at the
+            start, progress 1, is checked).
+        batch_size: (condition, noise) samples per gradient step, >= 1.
+        n_conditions: launch conditions drawn from the env by ``reset()`` before learning, >= 1.
         policy_kwargs: extra arguments of the policy (``net_arch``, ``latent_dim``, ...).
-        stats_window_size: window of the logged averages.
+        stats_window_size: window of the logged averages, >= 1.
         tensorboard_log: tensorboard log folder (None: no tensorboard).
         verbose: 0 silent, 1 training info.
-        seed: random seed.
+        seed: random seed, an int in ``[0, 2**32 - 1]`` or None.
         device: torch device (``"auto"``, ``"cpu"``, ``"cuda"``).
         _init_setup_model: build the networks at construction.
     """
@@ -99,14 +122,18 @@ class CoachGANStudent(BaseAlgorithm):
     ) -> None:
         if loss not in LOSSES:
             raise ValueError(f"loss must be one of {LOSSES}, got {loss!r}")
-        if isinstance(learning_rate, float | int) and not learning_rate > 0:
-            raise ValueError(f"learning_rate must be > 0, got {learning_rate!r}")
+        check_base_arguments(learning_rate, stats_window_size, verbose, seed)
         for name, value in (("batch_size", batch_size), ("n_conditions", n_conditions)):
             check_int(name, value)
         if teacher is not None and not isinstance(teacher, ConditionalWGANGP):
             raise TypeError(f"teacher must be a ConditionalWGANGP, got {type(teacher).__name__}")
         if not (isinstance(isv_map, nn.Module) or isv_map == "analytic"):
             raise ValueError(f"isv_map must be a torch module or 'analytic', got {isv_map!r}")
+        if env is None and _init_setup_model:
+            raise ValueError(
+                "CoachGANStudent needs an env: it supplies the arm, the spaces and the "
+                "conditions (a saved student loads with CoachGANStudent.load)"
+            )
         super().__init__(
             policy,
             env,
@@ -125,29 +152,104 @@ class CoachGANStudent(BaseAlgorithm):
         self._conditions: torch.Tensor | None = None
         self.condition_slice: list[int] | None = None
         if self.env is not None:
-            self._read_env()
+            vars(self).update(self._describe_env(self.env))
         if _init_setup_model:
             self._setup_model()
 
-    def _read_env(self) -> None:
-        """Arm geometry, condition bounds and location of the env (all that is taken from it)."""
-        (control,) = self.env.get_attr("control")
+    @staticmethod
+    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
+        # Every env comes in here (construction and set_env, so load too), before SB3's own
+        # checks, whose AssertionError on, say, a Discrete action space would not say what
+        # the student needs
+        if isinstance(env, VecEnv) and is_vecenv_wrapped(env, VecNormalize):
+            raise ValueError(
+                "the student's env must not be wrapped in VecNormalize: the student draws raw "
+                "conditions from env.reset() for a teacher that learned on raw conditions, and "
+                "it never steps its env, so there is nothing to normalise; pass the env "
+                "without VecNormalize"
+            )
+        env = BaseAlgorithm._wrap_env(env, verbose, monitor_wrapper)
+        if env.num_envs != 1:
+            raise ValueError(f"the student takes one env, got a VecEnv of {env.num_envs}")
+        missing = [name for name in ENV_ATTRIBUTES if not env.has_attr(name)]
+        if missing:
+            raise ValueError(
+                "CoachGANStudent needs a pose-control arm env, with the attributes control "
+                "('pose'), arm (an ArmSpec) and condition_space (a Box), such as "
+                "gym.make('Tennis2D-v0', control='pose') or gym.make('PlanarReacher-v0', "
+                f"control='pose'); this env has no {', '.join(missing)}"
+            )
+        control, arm, condition_space = (env.get_attr(name)[0] for name in ENV_ATTRIBUTES)
         if control != "pose":
             raise ValueError(f"the student's env must use control='pose', got {control!r}")
-        (arm,) = self.env.get_attr("arm")
-        (condition_space,) = self.env.get_attr("condition_space")
-        if self.action_space.shape != (arm.n_joints,):
+        if not (isinstance(arm, ArmSpec) and isinstance(condition_space, spaces.Box)):
             raise ValueError(
-                f"the env's action space {self.action_space} does not match its "
+                "the student's env must have an ArmSpec arm and a Box condition_space, got "
+                f"{type(arm).__name__} and {condition_space!r}"
+            )
+        if env.action_space.shape != (arm.n_joints,):
+            raise ValueError(
+                f"the env's action space {env.action_space} does not match its "
                 f"{arm.n_joints}-joint arm"
             )
-        self.arm_config = arm.to_dict()
-        self.condition_low = condition_space.low.tolist()
-        self.condition_high = condition_space.high.tolist()
+        return env
+
+    @staticmethod
+    def _describe_env(env: VecEnv) -> dict[str, Any]:
+        """What the student takes from its (checked) env: the arm's geometry, the condition's
+        bounds and its place in the observation."""
+        (arm,) = env.get_attr("arm")
+        (condition_space,) = env.get_attr("condition_space")
         # Envs without the attribute (Tennis2D) keep their condition last.
-        if self.env.has_attr("condition_slice"):
-            (location,) = self.env.get_attr("condition_slice")
-            self.condition_slice = None if location is None else [int(v) for v in location]
+        (location,) = env.get_attr("condition_slice") if env.has_attr("condition_slice") else [None]
+        return {
+            "arm_config": arm.to_dict(),
+            "condition_low": condition_space.low.tolist(),
+            "condition_high": condition_space.high.tolist(),
+            "condition_slice": None if location is None else [int(v) for v in location],
+        }
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """Set the env the conditions are drawn from; the next ``learn`` draws its pool again.
+
+        :param env: an env of the student's arm and condition space (a student learns for one
+            arm), with the spaces it was built with
+        :param force_reset: see SB3's ``BaseAlgorithm.set_env``
+        """
+        env = self._wrap_env(env, self.verbose)
+        for name, value in self._describe_env(env).items():
+            own = getattr(self, name)
+            if value == own:
+                continue
+            if name == "arm_config":
+                raise ValueError(
+                    f"the env's arm differs from the student's: {_differences(value, own)}; a "
+                    "student learns for one arm, give it an env of that arm"
+                )
+            raise ValueError(f"the env's {name} {value} differs from the student's {own}")
+        super().set_env(env, force_reset)
+        self._conditions = None
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfCoachGANStudent],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: torch.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfCoachGANStudent:
+        """SB3's ``load`` (same parameters); ``env`` must be of the saved student's arm and
+        condition space (see :meth:`set_env`)."""
+        # Loaded without the env, then given it, so that set_env holds it against the saved arm
+        model = super().load(
+            path, None, device, custom_objects, print_system_info, force_reset, **kwargs
+        )
+        if env is not None:
+            model.set_env(env, force_reset)
+        return model
 
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
@@ -176,6 +278,48 @@ class CoachGANStudent(BaseAlgorithm):
         if self.teacher is not None:
             self.teacher = self.teacher.to(self.device).eval()
             self.teacher_spec = module_spec(self.teacher)
+        self._check_isv_map_and_teacher()
+
+    def _check_isv_map_and_teacher(self) -> None:
+        """Refuse kinematics of another arm than the env's, and a teacher that judges another
+        condition or ISV size than the student would show it."""
+        for module in self.isv_map.modules():
+            arm = getattr(module, "arm", None)
+            if isinstance(arm, ArmSpec) and arm.to_dict() != self.arm_config:
+                raise ValueError(
+                    f"isv_map's {type(module).__name__} is built for another arm than the env's: "
+                    f"{_differences(arm.to_dict(), self.arm_config)}; build it from the env's "
+                    "arm (env.unwrapped.arm)"
+                )
+        if self.teacher is None:
+            return
+        condition_dim = self.policy.condition_dim
+        if self.teacher.condition_dim != condition_dim:
+            raise ValueError(
+                f"the teacher's condition_dim ({self.teacher.condition_dim}) must equal the env's "
+                f"condition size ({condition_dim}, from its condition_space)"
+            )
+        # One condition and pose through the map: the size of the ISV the teacher would judge
+        q = self.pose_to_joint_angles(torch.zeros(1, self.arm.n_joints, device=self.device))
+        try:
+            with torch.no_grad():
+                isv = self.isv_map(self.policy.condition_mid[None], q)
+        except RuntimeError as exc:
+            raise ValueError(
+                f"the isv_map cannot map a condition of size {condition_dim} and "
+                f"{self.arm.n_joints} joint angles: {exc}"
+            ) from exc
+        if isv.shape != (1, self.teacher.isv_dim):
+            raise ValueError(
+                f"the isv_map gives ISV of size {isv.shape[-1]}, the teacher judges ISV of size "
+                f"{self.teacher.isv_dim} (its sample_dim, or its isv_transform's output size)"
+            )
+        if self.loss == "distance" and self.teacher.latent_dim != self.policy.latent_dim:
+            raise ValueError(
+                f"loss='distance' feeds the same noise to student and fake expert: the policy's "
+                f"latent_dim ({self.policy.latent_dim}) must equal the teacher's "
+                f"({self.teacher.latent_dim})"
+            )
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "teacher", "isv_map", "_conditions", "arm"]
@@ -239,13 +383,14 @@ class CoachGANStudent(BaseAlgorithm):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfCoachGANStudent:
+        check_env_to_learn(self)
         if self.teacher is None:
             raise ValueError("CoachGANStudent needs a teacher to learn: pass teacher=...")
-        if self.loss == "distance" and self.teacher.latent_dim != self.policy.latent_dim:
+        if not self.teacher.fitted:
             raise ValueError(
-                f"loss='distance' feeds the same noise to student and fake expert: the policy's "
-                f"latent_dim ({self.policy.latent_dim}) must equal the teacher's "
-                f"({self.teacher.latent_dim})"
+                "the teacher has never been fitted, so its scores mean nothing yet: train it "
+                "with teacher.fit(conditions, samples, n_steps) (or a TeacherTrainingCallback) "
+                "before the student learns"
             )
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
