@@ -1,7 +1,11 @@
-"""The study scripts run end to end on tiny settings and write what they promise (slow)."""
+"""The study scripts run end to end on tiny settings and write what they promise."""
+
+import json
+import subprocess
+import sys
 
 import pytest
-from helpers import run_benchmark
+from helpers import BENCHMARKS, run_benchmark
 
 MODELS = (
     "expert",
@@ -51,3 +55,14 @@ def test_coachgan_reacher_smoke(tmp_path):
     assert 0.0 <= results["student_4_links"]["analytic_success"]["mean"] <= 1.0
     assert results["isv"] == "first" and results["per_seed"][0]["extra"]["isv"]["n"] == 200
     assert (tmp_path / "coachgan_reacher.png").stat().st_size > 10_000
+
+
+def test_tennis_containment_counts_no_ball_outside(tmp_path):
+    script = BENCHMARKS / "tennis_containment.py"
+    args = [sys.executable, str(script), "--steps", "400", "--out", str(tmp_path)]
+    subprocess.run(args, check=True, capture_output=True)
+    rows = json.loads((tmp_path / "containment.json").read_text())["results"]
+    assert len(rows) == 8
+    for row in rows.values():
+        assert row["episodes"] > 0 and row["ball_left_court"] == 0
+        assert sum(row["ends"].values()) == row["episodes"]
