@@ -12,16 +12,20 @@ field                      shape         dtype    meaning
 =========================  ============  =======  ==================================================
 ``condition``              ``(n, 5)``    float64  ball launch x, y [m], vx, vy [m/s] and wall target
                                                   height [m] (:data:`CONDITION_NAMES`); finite
-``bat_position``           ``(n, 2)``    float64  bat centre at first bat contact [m]
-``rebound_velocity``       ``(n, 2)``    float64  ball velocity just after first bat contact [m/s]
-``wall_impact_height``     ``(n,)``      float64  height of the ball's wall impact after the hit [m]
-``contact_joint_angles``   ``(n, k)``    float64  arm joint angles at first bat contact [rad]
+``bat_position``           ``(n, 2)``    float64  bat centre at first bat contact [m]; finite or NaN
+``rebound_velocity``       ``(n, 2)``    float64  ball velocity just after first bat contact [m/s];
+                                                  finite or NaN
+``wall_impact_height``     ``(n,)``      float64  height of the ball's wall impact after the hit
+                                                  [m]; finite or NaN
+``contact_joint_angles``   ``(n, k)``    float64  arm joint angles at first bat contact [rad];
+                                                  finite or NaN
 ``contact_step``           ``(n,)``      int64    env step of first bat contact, ``-1`` if none
 ``intercepted``            ``(n,)``      bool     the ball's first contact with the arm was the bat
 ``success``                ``(n,)``      bool     intercepted and the ball then reached the wall
 =========================  ============  =======  ==================================================
 
-Rows without a bat contact (or without a wall impact) hold NaN in the fields that describe it.
+Rows without a bat contact (or without a wall impact) hold NaN in the fields that describe it;
+no field holds an infinity.
 
 Schema ``coachgan.goal_isv``, version 1, one row per episode of a planar reacher
 (:class:`~coachgan_envs.reacher.planar.PlanarReacherEnv`), the fields named as its ``info``
@@ -32,8 +36,8 @@ field                      shape         dtype    meaning
 =========================  ============  =======  ==================================================
 ``condition``              ``(n, 2)``    float64  goal (target) position x, y [m]; finite
 ``fingertip_at_goal``      ``(n, 2)``    float64  fingertip after the first step within the goal
-                                                  radius [m]
-``goal_joint_angles``      ``(n, k)``    float64  joint angles after that step [rad]
+                                                  radius [m]; finite or NaN
+``goal_joint_angles``      ``(n, k)``    float64  joint angles after that step [rad]; finite or NaN
 ``goal_step``              ``(n,)``      int64    that step (1 = the first after reset), ``-1`` if
                                                   the goal was never reached
 ``goal_reached``           ``(n,)``      bool     some step ended within the goal radius
@@ -41,13 +45,18 @@ field                      shape         dtype    meaning
 ``final_joint_angles``     ``(n, k)``    float64  joint angles after the last step [rad]; finite
 =========================  ============  =======  ==================================================
 
-Rows whose goal was never reached hold NaN in ``fingertip_at_goal`` and ``goal_joint_angles``.
-Its metadata must also hold ``"distance_threshold"``, the goal radius [m] > 0. Either fingertip
-can be a teacher's ISV: the first within the radius marks the event of reaching (it lies
-towards the rim of the goal disc, where the arm came in), the last is where the reach settled.
+Rows whose goal was never reached hold NaN in ``fingertip_at_goal`` and ``goal_joint_angles``,
+the others finite values. Its metadata must also hold ``"distance_threshold"``, the goal radius
+[m] > 0. Either fingertip can be a teacher's ISV: the first within the radius marks the event
+of reaching (it lies towards the rim of the goal disc, where the arm came in), the last is
+where the reach settled.
+
+Integer fields accept any integer or integer-valued float dtype whose values fit int64; flags
+accept booleans or 0/1.
 
 Besides the arrays a dataset carries JSON ``metadata``, which must hold ``"arm"``, the arm
-description dict (``ArmSpec.to_dict()``), and may hold anything else JSON can represent, e.g.
+description dict (``ArmSpec.to_dict()``, a valid :class:`~coachgan_envs.arm.ArmSpec` with one
+link per column of the joint angles), and may hold anything else JSON can represent, e.g.
 ``"env_id"`` and ``"env_kwargs"``.
 
 On disk a dataset is one ``.npz`` archive holding one ``.npy`` member per array field plus
@@ -56,14 +65,22 @@ On disk a dataset is one ``.npz`` archive holding one ``.npy`` member per array 
 schema's name and version). Nothing in the file is pickled, so loading never executes code from
 it. A change of the layout bumps the schema's version (:data:`SCHEMA_VERSION`,
 :data:`GOAL_SCHEMA_VERSION`); ``load`` refuses versions it does not know rather than guess.
+``load`` reads each member only after checking that its ``.npy`` header (format 1.0 or 2.0)
+describes exactly the bytes the member holds, so a forged shape cannot ask for any amount of
+memory.
 """
 
 from __future__ import annotations
 
+import io
 import json
+import math
 import os
+import re
+import socket
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,6 +88,8 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int
 from coachgan_envs.tennis.court import CONDITION_NAMES
 
 SCHEMA = "coachgan.isv"
@@ -83,9 +102,20 @@ GOAL_SCHEMA_VERSION = 1
 GOAL_SUPPORTED_VERSIONS = (1,)
 
 _META_KEY = "__meta__"
-#: What numpy and zipfile raise on a damaged archive (BadZipFile for a broken zip directory or
-#: CRC, EOFError/ValueError for a truncated member or a file that is no archive at all).
-_READ_ERRORS = (zipfile.BadZipFile, OSError, ValueError, EOFError)
+#: What numpy, zipfile and zlib raise on a damaged archive (BadZipFile for a broken zip directory
+#: or CRC, EOFError/ValueError for a truncated member or a broken .npy header, zlib.error for
+#: broken compressed data, NotImplementedError/RuntimeError for unsupported or encrypted members).
+_READ_ERRORS = (
+    zipfile.BadZipFile,
+    OSError,
+    ValueError,
+    EOFError,
+    zlib.error,
+    NotImplementedError,
+    RuntimeError,
+)
+_NPY_MAGIC = b"\x93NUMPY"
+_INT64_MAX = np.iinfo(np.int64).max
 
 
 class ISVDatasetError(ValueError):
@@ -119,6 +149,23 @@ def _first_rows(mask: np.ndarray, limit: int = 5) -> list[int]:
     return np.flatnonzero(mask)[:limit].tolist()
 
 
+def _as_float(
+    name: str, value: Any, n: int, shape: tuple[int, ...], text: str, nan_ok: bool = False
+) -> np.ndarray:
+    """``value`` as a read-only float64 array of ``shape``, finite (or NaN, where ``nan_ok``:
+    the schema's marker of a missing event; never an infinity)."""
+    arr = _numeric(name, value, "iuf")
+    _check_shape(name, arr, n, shape, text)
+    with np.errstate(over="ignore"):  # a long double beyond float64 turns inf, refused below
+        out = _frozen(arr, np.float64)
+    bad = np.isinf(out) if nan_ok else ~np.isfinite(out)
+    if bad.any():
+        rows = bad.reshape(n, -1).any(axis=1)
+        allowed = "finite or NaN" if nan_ok else "finite"
+        raise ISVDatasetError(f"{name} must be {allowed}; rows {_first_rows(rows)} are not")
+    return out
+
+
 def _as_bool(name: str, value: Any, n: int) -> np.ndarray:
     arr = _numeric(name, value, "biuf")
     _check_shape(name, arr, n, (n,), "(n,)")
@@ -143,11 +190,19 @@ def _as_step(name: str, value: Any, n: int, none: str = "no contact") -> np.ndar
         raise ISVDatasetError(
             f"{name} must be >= -1 (-1 meaning {none}); rows {_first_rows(bad)} are below"
         )
+    # Refused rather than wrapped: uint64 above 2**63 - 1 would turn negative, a float beyond it
+    # into anything.
+    bad = arr >= 2.0**63 if arr.dtype.kind == "f" else arr > _INT64_MAX
+    if bad.any():
+        raise ISVDatasetError(
+            f"{name} must fit int64 (at most {_INT64_MAX}); rows {_first_rows(bad)} do not"
+        )
     return _frozen(arr, np.int64)
 
 
-def _normalised_metadata(metadata: Any, n_joints: int) -> dict[str, Any]:
-    """Check ``metadata`` and return it as it will read back from a file.
+def _normalised_metadata(metadata: Any, angles_field: str, n_joints: int) -> dict[str, Any]:
+    """Check ``metadata`` for a dataset whose ``angles_field`` has ``n_joints`` columns and
+    return it as it will read back from a file.
 
     Passing it through JSON both proves it serialisable and turns tuples into lists, so an
     in-memory dataset compares equal to its saved-and-loaded copy.
@@ -157,10 +212,10 @@ def _normalised_metadata(metadata: Any, n_joints: int) -> dict[str, Any]:
     try:
         # allow_nan=False: NaN/Infinity are not JSON and NaN would break metadata equality.
         text = json.dumps(metadata, allow_nan=False)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, RecursionError) as exc:
         raise ISVDatasetError(
             f"metadata must be JSON-serialisable (dicts, lists, str, finite numbers, bool, "
-            f"None): {exc}"
+            f"None) and not nested too deeply: {exc!r}"
         ) from exc
     out = json.loads(text)
     arm = out.get("arm")
@@ -171,37 +226,119 @@ def _normalised_metadata(metadata: Any, n_joints: int) -> dict[str, Any]:
         )
     if "n_joints" in arm and arm["n_joints"] != n_joints:
         raise ISVDatasetError(
-            f'metadata["arm"]["n_joints"] is {arm["n_joints"]!r} but contact_joint_angles '
+            f'metadata["arm"]["n_joints"] is {arm["n_joints"]!r} but {angles_field} '
             f"has {n_joints} columns"
+        )
+    try:
+        spec = ArmSpec.from_dict(arm)
+    except (TypeError, ValueError) as exc:  # TypeError: a key ArmSpec does not have
+        raise ISVDatasetError(f'metadata["arm"] is not a valid ArmSpec description: {exc}') from exc
+    if spec.n_joints != n_joints:
+        raise ISVDatasetError(
+            f'metadata["arm"] has {spec.n_joints} links but {angles_field} has {n_joints} columns'
         )
     return out
 
 
-def _positive_int(name: str, value: Any) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ISVDatasetError(f"{name} must be an int >= 1, got {value!r}")
-    if value < 1:
-        raise ISVDatasetError(f"{name} must be >= 1, got {value}")
-    return int(value)
+def _n_joints(value: Any) -> int:
+    try:
+        return check_int("n_joints", value)
+    except ValueError as exc:
+        raise ISVDatasetError(str(exc)) from None
 
 
 def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    """Every member of the ``.npz`` archive at ``path``, read without unpickling anything."""
+    """Every member of the ``.npz`` archive at ``path``, read without unpickling anything.
+
+    Raises:
+        FileNotFoundError: if ``path`` does not exist.
+        ISVDatasetError: naming ``path``, for a file that is no zip archive, a damaged archive
+            or a member that is no plain ``.npy`` array of the size its header claims.
+    """
+    with open(path, "rb") as f:
+        head = f.read(len(_NPY_MAGIC))
+    if head == _NPY_MAGIC:
+        raise ISVDatasetError(f"{path} holds a single .npy array, not an ISV dataset archive")
+    if not head.startswith(b"PK"):  # every zip archive starts so
+        raise ISVDatasetError(
+            f"{path} is not an ISV dataset (.npz) file: it is no zip archive (text, or some "
+            "other format)"
+        )
     try:
-        # allow_pickle=False: an object member raises instead of unpickling (running) it.
-        loaded = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
+        with zipfile.ZipFile(path) as archive:
+            return {
+                info.filename.removesuffix(".npy"): _read_member(path, archive, info)
+                for info in archive.infolist()
+            }
+    except ISVDatasetError:
         raise
     except _READ_ERRORS as exc:
         raise ISVDatasetError(f"{path} is not a readable ISV dataset file: {exc}") from exc
-    if isinstance(loaded, np.ndarray):
-        raise ISVDatasetError(f"{path} holds a single .npy array, not an ISV dataset archive")
+
+
+def _read_member(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """One ``.npy`` member, its header checked against its bytes before numpy allocates the
+    array the header describes."""
+    # Reading the bytes first bounds the memory by what the archive really holds, whatever
+    # sizes its directory or the header claim.
+    data = archive.read(info)
+    buffer = io.BytesIO(data)
+    version = np.lib.format.read_magic(buffer)
+    if version == (1, 0):
+        shape, _, dtype = np.lib.format.read_array_header_1_0(buffer)
+    elif version == (2, 0):
+        shape, _, dtype = np.lib.format.read_array_header_2_0(buffer)
+    else:
+        raise ISVDatasetError(
+            f"{path}: member {info.filename!r} has .npy format version {version}; "
+            "supported: (1, 0), (2, 0)"
+        )
+    if dtype.hasobject:
+        raise ISVDatasetError(
+            f"{path} is not a readable ISV dataset file: member {info.filename!r} holds pickled "
+            "Python objects, which are never loaded"
+        )
+    held = len(data) - buffer.tell()
+    claimed = math.prod(shape) * dtype.itemsize
+    if min(shape, default=0) < 0 or claimed != held:
+        raise ISVDatasetError(
+            f"{path}: member {info.filename!r} claims shape {shape} of {dtype} "
+            f"({claimed} bytes) but holds {held} bytes of data"
+        )
+    buffer.seek(0)
+    return np.lib.format.read_array(buffer, allow_pickle=False)
+
+
+_TEMP_SUFFIX = ".tmp.npz"
+
+
+def _temp_prefix(path: Path) -> str:
+    """How the names of temporary files for ``path`` written on this host start (the writer's
+    pid follows)."""
+    return f".{path.name}.{socket.gethostname()}."
+
+
+def _pid_alive(pid: int) -> bool:
+    if os.name != "posix":
+        return True  # no signal 0 to ask with: never take another process's file
     try:
-        # Members are read lazily, so damage inside the archive surfaces only here.
-        with loaded:
-            return {name: loaded[name] for name in loaded.files}
-    except _READ_ERRORS as exc:
-        raise ISVDatasetError(f"{path} is not a readable ISV dataset file: {exc}") from exc
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):
+        return False
+    except PermissionError:  # alive, another user's
+        pass
+    return True
+
+
+def _remove_stale_temp_files(path: Path) -> None:
+    """Remove the temporary files of saves to ``path`` from processes of this host that died
+    mid-save (SIGKILL and SIGTERM run no cleanup); a live writer's file is left alone."""
+    # mkstemp's random part has no dot, so another target's name cannot pass for this one's.
+    pattern = re.compile(rf"{re.escape(_temp_prefix(path))}(\d+)\.\w+{re.escape(_TEMP_SUFFIX)}")
+    for entry in os.scandir(path.parent):
+        match = pattern.fullmatch(entry.name)
+        if match and not _pid_alive(int(match[1])):
+            Path(entry.path).unlink(missing_ok=True)
 
 
 T = TypeVar("T", bound="_ISVTable")
@@ -250,7 +387,7 @@ class _ISVTable:
             ISVDatasetError: on a missing or unexpected key, a wrongly shaped value, or any
                 other schema violation.
         """
-        n_joints = _positive_int("n_joints", n_joints)
+        n_joints = _n_joints(n_joints)
         row_shapes = cls._row_shapes(n_joints)
         columns: dict[str, list[np.ndarray]] = {name: [] for name in cls.fields}
         for i, row in enumerate(rows):
@@ -277,7 +414,7 @@ class _ISVTable:
     @classmethod
     def empty(cls: type[T], n_joints: int, metadata: dict[str, Any]) -> T:
         """A dataset with no rows for an arm with ``n_joints`` joints."""
-        shapes = cls._row_shapes(_positive_int("n_joints", n_joints))
+        shapes = cls._row_shapes(_n_joints(n_joints))
         # Validation gives every field its schema dtype.
         return cls(
             **{name: np.empty((0, *shape)) for name, shape in shapes.items()}, metadata=metadata
@@ -406,7 +543,11 @@ class _ISVTable:
         """Write the dataset atomically to one ``.npz`` file.
 
         The file is written to a temporary file in the target directory, synced and then
-        renamed over ``path``, so readers see either the old file or the complete new one.
+        renamed over ``path``, so readers see either the old file or the complete new one. The
+        temporary file is named ``.<name>.<host>.<pid>.<random>.tmp.npz`` (``<name>`` the
+        target's file name, ``<pid>`` the writing process); a process killed mid-save (SIGKILL,
+        SIGTERM) leaves it behind, and the next save to ``path`` on the same host removes those
+        of processes no longer alive.
 
         Args:
             path: Target file. ``.npz`` is appended when the name does not end in it; parent
@@ -427,9 +568,12 @@ class _ISVTable:
         }
         arrays = {name: getattr(self, name) for name in self.fields}
         arrays[_META_KEY] = np.array(json.dumps(meta))
+        _remove_stale_temp_files(path)
         # The ".npz" suffix stops np.savez from appending one should it get a name, and the
         # leading dot keeps the half-written file out of glob("*.npz").
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp.npz")
+        fd, tmp = tempfile.mkstemp(
+            dir=path.parent, prefix=f"{_temp_prefix(path)}{os.getpid()}.", suffix=_TEMP_SUFFIX
+        )
         try:
             os.chmod(tmp, 0o644)  # mkstemp makes files private; a dataset is shared data
             with os.fdopen(fd, "wb") as f:
@@ -465,6 +609,10 @@ class _ISVTable:
             meta = json.loads(meta_arr.item())
         except ValueError as exc:
             raise ISVDatasetError(f"{path}: {_META_KEY} is not valid JSON: {exc}") from exc
+        except RecursionError:
+            raise ISVDatasetError(
+                f"{path}: {_META_KEY} is nested too deeply to be a dataset description"
+            ) from None
         if not isinstance(meta, dict):
             raise ISVDatasetError(f"{path}: {_META_KEY} must be a JSON object")
         if meta.get("schema") != cls.schema:
@@ -541,28 +689,23 @@ class ISVDataset(_ISVTable):
                 f"condition must have shape (n, {len(CONDITION_NAMES)}) with columns "
                 f"{CONDITION_NAMES}, got {condition.shape}"
             )
-        bad = ~np.isfinite(condition).all(axis=1)
-        if bad.any():
-            raise ISVDatasetError(f"condition must be finite; rows {_first_rows(bad)} are not")
         n = condition.shape[0]
-
-        arrays: dict[str, np.ndarray] = {"condition": _frozen(condition, np.float64)}
-        for name, shape, text in (
-            ("bat_position", (n, 2), "(n, 2)"),
-            ("rebound_velocity", (n, 2), "(n, 2)"),
-            ("wall_impact_height", (n,), "(n,)"),
-        ):
-            arr = _numeric(name, getattr(self, name), "iuf")
-            _check_shape(name, arr, n, shape, text)
-            arrays[name] = _frozen(arr, np.float64)
-
         angles = _numeric("contact_joint_angles", self.contact_joint_angles, "iuf")
         if angles.ndim != 2 or angles.shape[0] != n or angles.shape[1] < 1:
             raise ISVDatasetError(
                 f"contact_joint_angles must have shape (n, k) with n={n} rows and k >= 1 "
                 f"joints, got {angles.shape}"
             )
-        arrays["contact_joint_angles"] = _frozen(angles, np.float64)
+
+        arrays = {"condition": _as_float("condition", condition, n, condition.shape, "(n, 5)")}
+        # NaN marks a missing bat contact or wall impact.
+        for name, shape, text in (
+            ("bat_position", (n, 2), "(n, 2)"),
+            ("rebound_velocity", (n, 2), "(n, 2)"),
+            ("wall_impact_height", (n,), "(n,)"),
+            ("contact_joint_angles", angles.shape, "(n, k)"),
+        ):
+            arrays[name] = _as_float(name, getattr(self, name), n, shape, text, nan_ok=True)
         arrays["contact_step"] = _as_step("contact_step", self.contact_step, n)
         arrays["intercepted"] = _as_bool("intercepted", self.intercepted, n)
         arrays["success"] = _as_bool("success", self.success, n)
@@ -573,7 +716,7 @@ class ISVDataset(_ISVTable):
                 "and intercepted=False"
             )
 
-        metadata = _normalised_metadata(self.metadata, angles.shape[1])
+        metadata = _normalised_metadata(self.metadata, self._joint_angles_field, angles.shape[1])
         for name, arr in arrays.items():
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "metadata", metadata)
@@ -680,22 +823,19 @@ class GoalISVDataset(_ISVTable):
                 f"got {angles.shape}"
             )
         k = angles.shape[1]
-        arrays = {"condition": _frozen(condition, np.float64)}
-        for name, shape, text in (
-            ("fingertip_at_goal", (n, 2), "(n, 2)"),
-            ("goal_joint_angles", (n, k), "(n, k)"),
-            ("final_fingertip", (n, 2), "(n, 2)"),
-            ("final_joint_angles", (n, k), f"(n, k) with k={k}"),
-        ):
-            arr = _numeric(name, getattr(self, name), "iuf")
-            _check_shape(name, arr, n, shape, text)
-            arrays[name] = _frozen(arr, np.float64)
+        # NaN marks the ISV of a goal never reached; the consistency check below pins it down.
+        arrays = {
+            name: _as_float(name, getattr(self, name), n, shape, text, nan_ok=nan_ok)
+            for name, shape, text, nan_ok in (
+                ("condition", (n, 2), "(n, 2)", False),
+                ("fingertip_at_goal", (n, 2), "(n, 2)", True),
+                ("goal_joint_angles", (n, k), "(n, k)", True),
+                ("final_fingertip", (n, 2), "(n, 2)", False),
+                ("final_joint_angles", (n, k), f"(n, k) with k={k}", False),
+            )
+        }
         arrays["goal_step"] = _as_step("goal_step", self.goal_step, n, none="never reached")
         arrays["goal_reached"] = _as_bool("goal_reached", self.goal_reached, n)
-        for name in ("condition", "final_fingertip", "final_joint_angles"):
-            bad = ~np.isfinite(arrays[name]).all(axis=1)
-            if bad.any():
-                raise ISVDatasetError(f"{name} must be finite; rows {_first_rows(bad)} are not")
         reached = arrays["goal_reached"]
         bad = reached != (arrays["goal_step"] >= 1)
         if bad.any():
@@ -711,7 +851,7 @@ class GoalISVDataset(_ISVTable):
                 f"rows {_first_rows(bad)} are not"
             )
 
-        metadata = _normalised_metadata(self.metadata, angles.shape[1])
+        metadata = _normalised_metadata(self.metadata, self._joint_angles_field, k)
         threshold = metadata.get("distance_threshold")
         if isinstance(threshold, bool) or not isinstance(threshold, int | float) or threshold <= 0:
             raise ISVDatasetError(

@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import signal
+import socket
+import subprocess
+import sys
+import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -12,8 +19,11 @@ import pytest
 
 from coachgan_envs.datasets import (
     CONDITION_NAMES,
+    GOAL_SCHEMA,
+    GOAL_SCHEMA_VERSION,
     SCHEMA,
     SCHEMA_VERSION,
+    GoalISVDataset,
     ISVDataset,
     ISVDatasetError,
 )
@@ -97,6 +107,61 @@ def valid_meta(**changes: Any) -> dict[str, Any]:
     }
     meta.update(changes)
     return meta
+
+
+GOAL_META = {"arm": ARM, "distance_threshold": 0.02}
+
+
+def make_goal_arrays() -> dict[str, np.ndarray]:
+    """Four schema-valid goal-reaching rows; row 2 never reached the goal."""
+    reached = np.array([True, True, False, True])
+    fingertip = np.array([[0.1, 0.0], [0.0, 0.1], [np.nan, np.nan], [-0.1, 0.0]])
+    angles = np.tile([0.1, 0.2, 0.3], (4, 1))
+    angles[2] = np.nan
+    return {
+        "condition": fingertip[[0, 1, 0, 3]] + 0.01,
+        "fingertip_at_goal": fingertip,
+        "goal_joint_angles": angles,
+        "goal_step": np.array([3, 5, -1, 9]),
+        "goal_reached": reached,
+        "final_fingertip": np.zeros((4, 2)),
+        "final_joint_angles": np.zeros((4, 3)),
+    }
+
+
+def npy(arr: np.ndarray, shape: tuple[int, ...] | None = None) -> bytes:
+    """``arr`` as the bytes of a .npy file whose header claims ``shape`` (default: its own)."""
+    header = np.lib.format.header_data_from_array_1_0(arr)
+    if shape is not None:
+        header["shape"] = shape
+    buffer = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buffer, header)
+    buffer.write(np.ascontiguousarray(arr).tobytes())
+    return buffer.getvalue()
+
+
+def file_members(cls: type[ISVDataset | GoalISVDataset], arm: Any = ARM) -> dict[str, Any]:
+    """The arrays of a valid file of ``cls`` (``__meta__`` included, its arm ``arm``)."""
+    if cls is ISVDataset:
+        arrays, schema, version, metadata = make_arrays(4), SCHEMA, SCHEMA_VERSION, {}
+    else:
+        arrays, schema, version = make_goal_arrays(), GOAL_SCHEMA, GOAL_SCHEMA_VERSION
+        metadata = GOAL_META
+    meta = {
+        "schema": schema,
+        "version": version,
+        "metadata": {**metadata, "arm": arm},
+        "fields": list(cls.fields),
+    }
+    return {**arrays, "__meta__": np.array(json.dumps(meta))}
+
+
+def write_members(path: Path, members: dict[str, Any]) -> Path:
+    """An archive of ``.npy`` members, each given as an array or as the bytes of a .npy file."""
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(f"{name}.npy", data if isinstance(data, bytes) else npy(data))
+    return path
 
 
 # --- construction and validation ------------------------------------------------------------
@@ -216,9 +281,12 @@ def test_non_boolean_flags_rejected(field: str) -> None:
         ([0, 1, -2], r"contact_step must be >= -1.*\[2\]"),
         ([0.0, 1.5, 2.0], r"contact_step must be integer-valued.*\[1\]"),
         ([0.0, np.nan, 2.0], r"contact_step must be integer-valued.*\[1\]"),
+        # Refused, not wrapped to a negative or arbitrary int64.
+        (np.array([0, 2**63 + 5, 1], dtype=np.uint64), r"contact_step must fit int64.*\[1\]"),
+        ([0.0, 1.0, 2.0**63], r"contact_step must fit int64.*\[2\]"),
     ],
 )
-def test_bad_contact_step_rejected(steps: list[float], match: str) -> None:
+def test_bad_contact_step_rejected(steps: Any, match: str) -> None:
     with pytest.raises(ISVDatasetError, match=match):
         make_dataset(3, contact_step=np.array(steps))
 
@@ -239,11 +307,39 @@ def test_integer_valued_float_contact_step_accepted() -> None:
         ({"arm": ARM, "x": np.int64(3)}, r"metadata must be JSON-serialisable"),
         ([("arm", ARM)], r"metadata must be a dict, got list"),
         ({"arm": {**ARM, "n_joints": 4}}, r'metadata\["arm"\]\["n_joints"\] is 4'),
+        (
+            {"arm": {**ARM, "link_lengths": [0.5, -0.4, 0.3]}},
+            r'metadata\["arm"\] is not a valid ArmSpec description: link_lengths must all be > 0',
+        ),
+        ({"arm": {**ARM, "colour": "red"}}, r"not a valid ArmSpec description.*colour"),
+        (
+            {"arm": {"link_lengths": [0.5, 0.4]}},
+            r'metadata\["arm"\] has 2 links but contact_joint_angles has 3 columns',
+        ),
     ],
 )
 def test_bad_metadata_rejected(metadata: Any, match: str) -> None:
     with pytest.raises(ISVDatasetError, match=match):
         make_dataset(4, metadata=metadata)
+
+
+def test_deeply_nested_metadata_rejected() -> None:
+    deep: list[Any] = []
+    for _ in range(10**5):
+        deep = [deep]
+    with pytest.raises(ISVDatasetError, match="not nested too deeply"):
+        make_dataset(4, metadata={"arm": ARM, "x": deep})
+
+
+@pytest.mark.parametrize(
+    "field", ["bat_position", "rebound_velocity", "wall_impact_height", "contact_joint_angles"]
+)
+@pytest.mark.parametrize("bad", [np.inf, -np.inf])
+def test_infinities_rejected_where_nan_marks_a_missing_event(field: str, bad: float) -> None:
+    value = make_arrays(6, seed=1)[field]
+    value[2] = bad
+    with pytest.raises(ISVDatasetError, match=rf"{field} must be finite or NaN; rows \[2\]"):
+        make_dataset(6, seed=1, **{field: value})
 
 
 def test_empty_dataset() -> None:
@@ -253,7 +349,7 @@ def test_empty_dataset() -> None:
     assert ds.contact_joint_angles.shape == (0, N_JOINTS)
     assert ds.condition.shape == (0, 5)
     assert ds.intercepted.dtype == np.bool_
-    with pytest.raises(ISVDatasetError, match="n_joints must be >= 1"):
+    with pytest.raises(ISVDatasetError, match="n_joints must be an integer >= 1"):
         ISVDataset.empty(0, META)
 
 
@@ -418,7 +514,7 @@ def test_load_truncated_file(tmp_path: Path) -> None:
 def test_load_random_bytes(tmp_path: Path) -> None:
     path = tmp_path / "junk.npz"
     path.write_bytes(np.random.default_rng(0).bytes(4096))
-    with pytest.raises(ISVDatasetError, match="is not a readable ISV dataset file"):
+    with pytest.raises(ISVDatasetError, match=r"is not an ISV dataset \(\.npz\) file"):
         ISVDataset.load(path)
 
 
@@ -496,6 +592,183 @@ def test_load_validates_metadata(tmp_path: Path) -> None:
     path = write_npz(tmp_path / "x.npz", valid_meta(metadata={"env_id": "X"}), **make_arrays(4))
     with pytest.raises(ISVDatasetError, match='metadata must contain "arm"'):
         ISVDataset.load(path)
+
+
+def _deep_meta(path: Path, members: dict[str, Any]) -> None:
+    members["__meta__"] = np.array("[" * 10**5 + "]" * 10**5)
+
+
+def _huge_header(path: Path, members: dict[str, Any]) -> None:
+    condition = members["condition"]
+    members["condition"] = npy(condition, shape=(10**12, condition.shape[1]))
+
+
+def _set_row(field: str, row: int, value: Any) -> Callable[[Path, dict[str, Any]], None]:
+    def edit(path: Path, members: dict[str, Any]) -> None:
+        members[field] = members[field].copy()
+        members[field][row] = value
+
+    return edit
+
+
+def _arm(arm: dict[str, Any]) -> Callable[[Path, dict[str, Any]], None]:
+    def edit(path: Path, members: dict[str, Any]) -> None:
+        cls = ISVDataset if "bat_position" in members else GoalISVDataset
+        members["__meta__"] = file_members(cls, arm)["__meta__"]
+
+    return edit
+
+
+def _uint64_step(field: str) -> Callable[[Path, dict[str, Any]], None]:
+    def edit(path: Path, members: dict[str, Any]) -> None:
+        steps = members[field].astype(np.uint64)  # a -1 turns 2**64 - 1, refused as well
+        steps[1] = 2**63 + 5
+        members[field] = steps
+
+    return edit
+
+
+def _text_file(path: Path, members: dict[str, Any]) -> None:
+    path.write_text("condition_x,condition_y,goal_step\n0.1,0.2,3\n")
+
+
+_BAD_ARM = {**ARM, "link_lengths": [0.5, -0.4, 0.3]}
+
+
+@pytest.mark.parametrize(
+    ("cls", "edit", "match"),
+    [
+        (ISVDataset, _uint64_step("contact_step"), r"contact_step must fit int64.*rows \[0, 1\]"),
+        (GoalISVDataset, _uint64_step("goal_step"), r"goal_step must fit int64.*rows \[1, 2\]"),
+        (ISVDataset, _deep_meta, "__meta__ is nested too deeply"),
+        (GoalISVDataset, _deep_meta, "__meta__ is nested too deeply"),
+        (ISVDataset, _huge_header, r"claims shape \(1000000000000, 5\) of float64"),
+        (GoalISVDataset, _huge_header, r"claims shape \(1000000000000, 2\) of float64"),
+        (ISVDataset, _text_file, r"is not an ISV dataset \(\.npz\) file"),
+        (GoalISVDataset, _text_file, r"is not an ISV dataset \(\.npz\) file"),
+        (ISVDataset, _set_row("bat_position", 1, np.inf), r"bat_position must be finite or NaN"),
+        (
+            ISVDataset,
+            _set_row("wall_impact_height", 3, -np.inf),
+            r"wall_impact_height must be finite or NaN; rows \[3\]",
+        ),
+        (
+            GoalISVDataset,
+            _set_row("fingertip_at_goal", 2, np.inf),  # row 2 never reached: NaN, not inf
+            r"fingertip_at_goal must be finite or NaN; rows \[2\]",
+        ),
+        (
+            GoalISVDataset,
+            _set_row("final_joint_angles", 0, np.inf),
+            r"final_joint_angles must be finite; rows \[0\]",
+        ),
+        (ISVDataset, _arm(_BAD_ARM), r'metadata\["arm"\] is not a valid ArmSpec description'),
+        (GoalISVDataset, _arm(_BAD_ARM), r'metadata\["arm"\] is not a valid ArmSpec description'),
+        (GoalISVDataset, _arm({**ARM, "link_lengths": [0.5]}), r"has 1 links but goal_joint"),
+    ],
+)
+def test_load_refuses_bad_files_naming_them(
+    tmp_path: Path,
+    cls: type[ISVDataset | GoalISVDataset],
+    edit: Callable[[Path, dict[str, Any]], None],
+    match: str,
+) -> None:
+    path = tmp_path / "bad.npz"
+    members = file_members(cls)
+    cls.load(write_members(path, members))  # valid as written
+    path.unlink()
+    edit(path, members)
+    if not path.exists():
+        write_members(path, members)
+    with pytest.raises(ISVDatasetError, match=match) as raised:
+        cls.load(path)
+    assert str(path) in str(raised.value)
+
+
+def test_load_reads_members_of_either_npy_version_and_compressed(tmp_path: Path) -> None:
+    ds = make_dataset(6)
+    arrays = {name: getattr(ds, name) for name in ISVDataset.fields}
+    path = tmp_path / "compressed.npz"
+    np.savez_compressed(path, __meta__=np.array(json.dumps(valid_meta())), **arrays)
+    assert ISVDataset.load(path).equals(make_dataset(6, metadata={"arm": ARM}))
+    members = file_members(ISVDataset)
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, members["condition"], version=(2, 0))
+    members["condition"] = buffer.getvalue()
+    loaded = ISVDataset.load(write_members(tmp_path / "v2.npz", members))
+    assert loaded.equals(ISVDataset(**make_arrays(4), metadata={"arm": ARM}))
+
+
+# --- interrupted saves ----------------------------------------------------------------------
+
+
+def temp_name(target: str, pid: int, host: str | None = None) -> str:
+    """The documented name of a temporary file of a save to ``target`` by process ``pid``."""
+    return f".{target}.{host or socket.gethostname()}.{pid}.k2x_9q.tmp.npz"
+
+
+def dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()  # reaped: no zombie answers signal 0
+    return proc.pid
+
+
+_KILLED_SAVE = """
+import os, sys, time
+import numpy as np
+from coachgan_envs.datasets import ISVDataset
+
+n = 200_000
+ds = ISVDataset(
+    condition=np.zeros((n, 5)), bat_position=np.zeros((n, 2)), rebound_velocity=np.zeros((n, 2)),
+    wall_impact_height=np.zeros(n), contact_joint_angles=np.zeros((n, 3)),
+    contact_step=np.zeros(n, dtype=int), intercepted=np.zeros(n, dtype=bool),
+    success=np.zeros(n, dtype=bool), metadata={"arm": {"link_lengths": [0.5, 0.4, 0.3]}},
+)
+
+def stall(src, dst):  # the whole file is written and synced: stop just before the rename
+    print(os.path.getsize(src), flush=True)
+    time.sleep(60)
+
+os.replace = stall
+ds.save(sys.argv[1])
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_next_save_removes_the_temp_file_of_a_killed_save(tmp_path: Path, sig: int) -> None:
+    target = tmp_path / "isv.npz"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _KILLED_SAVE, str(target)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        size = int(proc.stdout.readline())  # the save is in its last step
+    finally:
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+    (left,) = os.listdir(tmp_path)
+    assert left.startswith(f".isv.npz.{socket.gethostname()}.{proc.pid}.")
+    assert (tmp_path / left).stat().st_size == size > 10**7  # the whole dataset, left behind
+    ds = make_dataset(5)
+    ds.save(target)
+    assert os.listdir(tmp_path) == ["isv.npz"]
+    assert ISVDataset.load(target).equals(ds)
+
+
+def test_save_removes_only_dead_writers_temp_files_of_its_target(tmp_path: Path) -> None:
+    dead = dead_pid()
+    stale = temp_name("isv.npz", dead)
+    kept = [
+        temp_name("isv.npz", os.getpid()),  # a live writer (another thread, say)
+        temp_name("isv.npz", os.getppid()),
+        temp_name("other.npz", dead),  # another target
+        temp_name("isv.npz", dead, host="elsewhere"),  # another host's pids mean nothing here
+        f".isv.npz.{socket.gethostname()}.{dead}.npz.x.tmp.npz",  # no temp name of isv.npz
+    ]
+    for name in [stale, *kept]:
+        (tmp_path / name).write_bytes(b"partial")
+    make_dataset(3).save(tmp_path / "isv.npz")
+    assert sorted(os.listdir(tmp_path)) == sorted(["isv.npz", *kept])
 
 
 # --- selection, splitting, concatenation ----------------------------------------------------
@@ -587,7 +860,7 @@ def test_concatenate() -> None:
 
 def test_concatenate_rejects_mismatch() -> None:
     a = make_dataset(4)
-    arm4 = {**ARM, "n_joints": 4}
+    arm4 = {**ARM, "n_joints": 4, "link_lengths": [0.4, 0.4, 0.3, 0.3]}
     wider = ISVDataset(**make_arrays(3, n_joints=4), metadata={"arm": arm4})
     with pytest.raises(ISVDatasetError, match="n_joints=4"):
         ISVDataset.concatenate([a, wider])
