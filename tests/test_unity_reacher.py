@@ -24,6 +24,8 @@ from coachgan_envs.reacher.unity import (
     LINK_QUATERNION,
     LINK_VELOCITY,
     MAX_GOAL_SPEED,
+    MIN_JOINT_ARMATURE,
+    MIN_JOINT_DAMPING,
     OBS_FOREARM,
     OBS_GOAL,
     OBS_GOAL_SPEED,
@@ -258,6 +260,28 @@ def test_bad_arguments_raise(kwargs, name):
         UnityReacherEnv(**kwargs)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        # Measured unstable (module docstring, "numerics"): refused, naming the bound.
+        (
+            {"joint_damping": 0.0, "joint_armature": 0.0},
+            r"joint_damping must be >= 15\.0, got 0\.0",
+        ),
+        ({"joint_damping": 10.0}, r"joint_damping must be >= 15\.0, got 10\.0"),
+        ({"joint_damping": 14.99}, r"joint_damping must be >= 15\.0"),
+        ({"joint_armature": 0.0}, r"joint_armature must be >= 1\.0, got 0\.0"),
+        ({"joint_armature": 0.5}, r"joint_armature must be >= 1\.0, got 0\.5"),
+    ],
+)
+def test_joint_damping_and_armature_below_the_stable_range_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        UnityReacherEnv(**kwargs)
+    bounds = {"joint_damping": MIN_JOINT_DAMPING, "joint_armature": MIN_JOINT_ARMATURE}
+    env = UnityReacherEnv(**bounds)  # the bounds themselves are allowed
+    assert (env.joint_damping, env.joint_armature) == (15.0, 1.0)
+
+
 def test_bad_actions_and_options_raise():
     env = UnityReacherEnv()
     env.reset(seed=0)
@@ -357,6 +381,31 @@ def test_held_saturated_torques_stay_stable():
             assert np.all(np.isfinite(obs)) and speed < 100.0, (seed, t, speed)
             peak = max(peak, speed)
     assert peak > 10.0  # the arm did spin up (full torque against the damping: 7.5 rad/s)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gravity", [4.0, 9.81, 20.0])
+def test_the_least_damping_and_armature_allowed_stay_stable(gravity):
+    """The measurement behind MIN_JOINT_DAMPING and MIN_JOINT_ARMATURE (module docstring,
+    "numerics"): 100 episodes of held saturated torques at those bounds, at the docs' least,
+    default and greatest gravity, with no BADQACC reset and no joint above 100 rad/s. (At damping
+    10 14 of these episodes threw a joint above 100 rad/s, up to 2900.)"""
+    import mujoco
+
+    env = UnityReacherEnv(
+        joint_damping=MIN_JOINT_DAMPING, joint_armature=MIN_JOINT_ARMATURE, gravity=gravity
+    )
+    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    rng = np.random.default_rng(0)
+    peak = 0.0
+    for seed in range(100):
+        env.reset(seed=seed)
+        for t, action in enumerate(held_saturated_actions(rng, 1000)):
+            env.step(action)
+            assert env.data.warning[bad_qacc].number == 0, f"unstable: seed {seed}, step {t}"
+            peak = max(peak, np.abs(env.data.qvel).max())
+        assert peak < 100.0, (seed, peak)
+    assert peak > 10.0
 
 
 # --- solvable, not trivial --------------------------------------------------------------------

@@ -48,9 +48,17 @@ What is MuJoCo's own, and why (numerics):
   for a step (with no warning); with it the speeds stay physical (at most about 20 rad/s under
   held saturated torques). The armature moves an env step about as far from the model without
   it as the 0.02 s step errs anyway (median 0.014 rad and 0.3 rad/s from a fine-step
-  reference, against 0.012 rad and 0.25 rad/s). It holds down to ``joint_damping`` 10 (twice
-  the default joint speeds) at the default gravity; below that it may not. The cost is about a
-  fifth of the step rate (``implicit`` does more work per physics step than ``implicitfast``).
+  reference, against 0.012 rad and 0.25 rad/s). The cost is about a fifth of the step rate
+  (``implicit`` does more work per physics step than ``implicitfast``).
+- Less damping (a faster arm) or less armature brings the instability back, so the env refuses
+  ``joint_damping`` below 15 and ``joint_armature`` below 1 (:data:`MIN_JOINT_DAMPING`,
+  :data:`MIN_JOINT_ARMATURE`). Measured over 100 episodes of 1000 steps of held saturated
+  torques (the regression test's) at gravity 4, 9.81 and 20: within those bounds no episode had
+  a BADQACC reset or a joint speed above 100 rad/s (the fastest 33 rad/s); at damping 10 (with
+  armature 1) 14 episodes of 100 threw a joint above 100 rad/s (up to 2900), at 12 one; at
+  armature 0.5 (with damping 15) 2; with both 0, 23 episodes had BADQACC resets. Some pairs
+  outside the bounds held (damping 20 with armature 0.25), but no bound on one holds whatever
+  the other; more of either only slows the arm.
 """
 
 from __future__ import annotations
@@ -65,7 +73,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from coachgan_envs.checks import check_int, check_number
+from coachgan_envs.checks import check_int, check_number, check_range
 from coachgan_envs.reacher.common import (
     RENDER_MODES,
     check_action,
@@ -91,6 +99,10 @@ HAND_RADIUS = 1.0
 #: Rotor inertia added to every hinge: keeps the ``implicit`` integrator stable near the hinges'
 #: gimbal pole (see the module docstring, "numerics").
 JOINT_ARMATURE = 1.0
+#: Smallest ``joint_damping`` and ``joint_armature`` accepted: below them the simulation was
+#: measured unstable (module docstring, "numerics").
+MIN_JOINT_DAMPING = 15.0
+MIN_JOINT_ARMATURE = 1.0
 #: Unity's fastest goal: 1 degree per 0.02 s physics step, in rad/s (about 0.873).
 MAX_GOAL_SPEED = math.radians(1.0) / PHYSICS_TIMESTEP
 #: Distances from the shoulder pivot down to the link centres, the elbow and the hand.
@@ -189,20 +201,6 @@ _GOAL_ON_RGBA = np.array([0.3, 1.0, 0.4, 0.85], dtype=np.float32)
 _RESET_OPTIONS = ("goal_angle", "goal_speed", "goal_orbit_radius", "goal_height", "qpos", "qvel")
 
 
-def _check_range(name: str, value: Any, *, low: float | None = None) -> tuple[float, float]:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}") from exc
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)) or arr[0] > arr[1]:
-        raise ValueError(
-            f"{name} must be a finite (low, high) pair with low <= high, got {value!r}"
-        )
-    if low is not None and arr[0] < low:
-        raise ValueError(f"{name} must lie in [{low}, inf), got {value!r}")
-    return float(arr[0]), float(arr[1])
-
-
 class UnityReacherEnv(gym.Env):
     """A double-jointed arm must keep its hand in a goal sphere that circles it (Unity Reacher).
 
@@ -291,11 +289,13 @@ class UnityReacherEnv(gym.Env):
       the goal sphere.
     - ``reward_in_goal`` (0.1): reward of a step that ends with the hand in the goal.
     - ``gravity`` (9.81): Unity's ``gravity`` parameter (docs: 4 to 20).
-    - ``joint_damping`` (20.0): viscous damping of every joint (torque per rad/s); a joint
-      driven at full torque settles near 150 / 20 = 7.5 rad/s, about Unity's spin cap. Below
-      about 10 the faster arm may make the simulation unstable.
-    - ``joint_armature`` (1.0, :data:`JOINT_ARMATURE`): rotor inertia added to every hinge;
-      0 lets the joint speeds spike at the hinges' gimbal pole (see the module docstring).
+    - ``joint_damping`` (20.0): viscous damping of every joint (torque per rad/s), at least
+      15 (:data:`MIN_JOINT_DAMPING`); a joint driven at full torque settles near 150 / 20 =
+      7.5 rad/s, about Unity's spin cap. Less lets the faster arm make the simulation unstable
+      (see the module docstring), so it raises ``ValueError``.
+    - ``joint_armature`` (1.0, :data:`JOINT_ARMATURE`): rotor inertia added to every hinge, at
+      least 1 (:data:`MIN_JOINT_ARMATURE`); less lets the joint speeds spike at the hinges'
+      gimbal pole (see the module docstring), so it raises ``ValueError``.
     - ``frame_skip`` (4): 0.02 s physics steps per env step (Unity's decision period).
     - ``reset_noise_scale`` (0.0): uniform noise on the initial joint angles (rad) and speeds.
     - ``render_mode`` (``None``): ``None``, ``"rgb_array"`` (``height x width x 3`` uint8,
@@ -331,19 +331,19 @@ class UnityReacherEnv(gym.Env):
         width: int = 480,
         height: int = 480,
     ) -> None:
-        self.goal_speed_range = _check_range("goal_speed_range", goal_speed_range)
-        self.goal_orbit_radius_range = _check_range(
+        self.goal_speed_range = check_range("goal_speed_range", goal_speed_range)
+        self.goal_orbit_radius_range = check_range(
             "goal_orbit_radius_range", goal_orbit_radius_range, low=0.0
         )
-        self.goal_height_range = _check_range("goal_height_range", goal_height_range)
+        self.goal_height_range = check_range("goal_height_range", goal_height_range)
         self.goal_deviation = check_number("goal_deviation", goal_deviation)
         self.goal_deviation_freq = check_number("goal_deviation_freq", goal_deviation_freq)
         self.goal_radius = check_number("goal_radius", goal_radius, low=0.0, strict=True)
         self.hand_radius = check_number("hand_radius", hand_radius, low=0.0)
         self.reward_in_goal = check_number("reward_in_goal", reward_in_goal)
         self.gravity = check_number("gravity", gravity, low=0.0)
-        self.joint_damping = check_number("joint_damping", joint_damping, low=0.0)
-        self.joint_armature = check_number("joint_armature", joint_armature, low=0.0)
+        self.joint_damping = check_number("joint_damping", joint_damping, low=MIN_JOINT_DAMPING)
+        self.joint_armature = check_number("joint_armature", joint_armature, low=MIN_JOINT_ARMATURE)
         self.frame_skip = check_int("frame_skip", frame_skip)
         self.reset_noise_scale = check_number("reset_noise_scale", reset_noise_scale, low=0.0)
         self.render_mode = check_render_mode(render_mode)
