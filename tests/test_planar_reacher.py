@@ -1,10 +1,12 @@
 """PlanarReacher-v0 and PlanarReacherGoal-v0: the MuJoCo N-link reacher and its GoalEnv."""
 
+import gc
 import math
 import os
 import pickle
 import sys
 import warnings
+import weakref
 
 import gymnasium as gym
 import mujoco
@@ -249,11 +251,9 @@ def test_gymnasium_and_sb3_env_checkers_pass(env_id, n_links, control):
 
 
 def test_gymnasium_checker_renders_rgb_array():
-    env = PlanarReacherEnv(n_links=3, render_mode="rgb_array")
-    with warnings.catch_warnings():
+    with PlanarReacherEnv(n_links=3, render_mode="rgb_array") as env, warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*(infinity|spec).*")
         gym_check_env(env)
-    env.close()
 
 
 @pytest.mark.parametrize("env_id", ["PlanarReacher-v0", "PlanarReacherGoal-v0"])
@@ -298,7 +298,8 @@ def test_rgb_array_render_is_a_top_down_picture_of_the_arm(n_links, link_lengths
         n_links=n_links, link_lengths=link_lengths, render_mode="rgb_array", width=240, height=240
     )
     env.reset(seed=0, options={"joint_angles": np.full(n_links, 0.5)})
-    img = env.render()
+    with env:
+        img = env.render()
     assert img.shape == (240, 240, 3) and img.dtype == np.uint8
     assert img.std() > 10  # not a blank image
     rgb = img.astype(int)
@@ -322,8 +323,26 @@ def test_rgb_array_render_is_a_top_down_picture_of_the_arm(n_links, link_lengths
             row, col = _pixel(env, img, xy)
             assert 0 < min(row, col) and max(row, col) < 239  # inside, with a margin
             assert r[row, col] > g[row, col] + 20, rgb[row, col]  # the pink walls
-    env.close()
+    assert env._renderer is None  # closed
+
+
+def test_render_after_close_opens_a_new_renderer_and_an_unclosed_env_is_collected():
+    with PlanarReacherEnv(render_mode="rgb_array", width=64, height=64) as env:
+        env.reset(seed=0)
+        first = env.render()
+        env.close()
+        assert env._renderer is None
+        np.testing.assert_array_equal(env.render(), first)
     assert env._renderer is None
+    # Nothing but the env holds its renderer (the exit hook's registry is weak): dropped
+    # unclosed, the env is collected, and its renderer with it.
+    env = PlanarReacherEnv(render_mode="rgb_array", width=64, height=64)
+    env.reset(seed=0)
+    env.render()
+    renderer = weakref.ref(env._renderer)
+    env = weakref.ref(env)
+    gc.collect()
+    assert env() is None and renderer() is None
 
 
 @pytest.mark.skipif(

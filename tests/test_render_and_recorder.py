@@ -1,4 +1,6 @@
 import os
+import subprocess
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -15,12 +17,12 @@ def colour_present(frame: np.ndarray, rgb: tuple[int, int, int]) -> bool:
 
 
 def test_rgb_array_draws_the_scene_without_a_display():
-    env = gym.make("Tennis2D-v0", render_mode="rgb_array")
-    env.reset(seed=0)
-    first = env.render()
-    for _ in range(10):
-        env.step(env.action_space.sample())
-    frame = env.render()
+    with gym.make("Tennis2D-v0", render_mode="rgb_array") as env:
+        env.reset(seed=0)
+        first = env.render()
+        for _ in range(10):
+            env.step(env.action_space.sample())
+        frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.shape[:2] == (400, 640)
     from coachgan_envs.tennis import render
@@ -28,20 +30,54 @@ def test_rgb_array_draws_the_scene_without_a_display():
     for colour in (render._BALL, render._BAT, render._TARGET, render._LINK, render._FLOOR):
         assert colour_present(frame, colour), colour
     assert not np.array_equal(first, frame)  # the ball and the arm moved
-    env.close()
 
 
 def test_human_mode_opens_a_window(monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", os.environ.get("SDL_VIDEODRIVER", "dummy"))
-    env = gym.make("Tennis2D-v0", render_mode="human")
-    env.reset(seed=0)
-    env.step(env.action_space.sample())
-    import pygame
+    with gym.make("Tennis2D-v0", render_mode="human") as env:
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        import pygame
 
-    assert pygame.display.get_surface() is not None
-    assert pygame.display.get_surface().get_size() == (640, 400)
-    env.close()
+        assert pygame.display.get_surface() is not None
+        assert pygame.display.get_surface().get_size() == (640, 400)
     assert not pygame.display.get_init()
+
+
+_RENDER_MUJOCO_ENVS = """
+import gc, sys
+import gymnasium as gym
+import coachgan_envs
+
+close = sys.argv[1] == "close"
+envs = []
+for env_id in ("PlanarReacher-v0", "PlanarReacherGoal-v0", "UnityReacher-v0"):
+    env = gym.make(env_id, render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.std() > 1, (env_id, frame.shape)
+    if close:
+        env.close()
+    envs.append(env)
+if not close:
+    del env, envs[0]  # the first env is garbage collected unclosed, the others left open
+    gc.collect()
+print("rendered")
+"""
+
+
+@pytest.mark.parametrize("how", ["close", "never close"])
+def test_mujoco_envs_free_their_renderers_quietly(how):
+    """Regression: the exit printed "Exception ignored in: OffScreenViewer.__del__ ...
+    'NoneType' object has no attribute 'OSMesaDestroyContext'", closed or not."""
+    run = subprocess.run(
+        [sys.executable, "-c", _RENDER_MUJOCO_ENVS, how],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0 and "rendered" in run.stdout, run.stderr
+    assert "Exception ignored" not in run.stderr and "Traceback" not in run.stderr, run.stderr
 
 
 def test_render_without_mode_warns_and_returns_none():

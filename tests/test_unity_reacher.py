@@ -309,18 +309,17 @@ def test_bad_actions_and_options_raise():
 
 
 def test_render_rgb_array():
-    env = UnityReacherEnv(render_mode="rgb_array", width=160, height=120)
-    env.reset(seed=0)
-    env_render_passive_checker(env)
-    frame = env.render()
-    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
-    assert frame.std() > 10  # not a blank image
-    rgb = frame.astype(int)
-    green = (rgb[..., 1] > rgb[..., 0] + 60) & (rgb[..., 1] > rgb[..., 2] + 60)
-    assert green.sum() > 50  # the goal sphere
-    env.step(np.ones(4))
-    assert not np.array_equal(env.render(), frame)  # the goal moved
-    env.close()
+    with UnityReacherEnv(render_mode="rgb_array", width=160, height=120) as env:
+        env.reset(seed=0)
+        env_render_passive_checker(env)
+        frame = env.render()
+        assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+        assert frame.std() > 10  # not a blank image
+        rgb = frame.astype(int)
+        green = (rgb[..., 1] > rgb[..., 0] + 60) & (rgb[..., 1] > rgb[..., 2] + 60)
+        assert green.sum() > 50  # the goal sphere
+        env.step(np.ones(4))
+        assert not np.array_equal(env.render(), frame)  # the goal moved
     assert env._renderer is None
     env.close()  # twice is fine
     with pytest.warns(UserWarning, match="render_mode"):

@@ -1,10 +1,15 @@
-"""What the MuJoCo reachers share: argument and action checks, and off-screen rendering."""
+"""What the MuJoCo reachers share: argument and action checks, and their renderer's lifetime."""
 
 from __future__ import annotations
 
+import atexit
+import contextlib
+import importlib
 import math
 import os
 import sys
+import threading
+import weakref
 from typing import Any
 
 import gymnasium as gym
@@ -63,10 +68,86 @@ def make_renderer(
                 'use render_mode="rgb_array" on a headless machine'
             )
         os.environ.setdefault("MUJOCO_GL", "osmesa")
+    if os.environ.get("MUJOCO_GL") in ("osmesa", "egl"):
+        _import_in_own_thread(f"mujoco.{os.environ['MUJOCO_GL']}")
     # Imported here: it pulls in an OpenGL binding the envs do not need otherwise.
     from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
     return MujocoRenderer(model, data, camera, width=width, height=height, camera_name=camera_name)
+
+
+def _import_in_own_thread(module: str) -> None:
+    """Import ``module`` (MuJoCo's PyOpenGL backend) from a thread of its own.
+
+    PyOpenGL 4 keeps the ImportError of its optional accelerator, traceback and all, so the
+    frames that first import it live as long as the process. Were they gymnasium's first
+    ``OffScreenViewer`` (and the env rendering), that viewer would outlive the modules it needs
+    and print "Exception ignored in: OffScreenViewer.__del__" at exit, closed or not. A
+    thread's frames hold nothing of ours.
+    """
+    if module in sys.modules:
+        return
+
+    def target() -> None:
+        # A failure shows where the viewer imports the backend itself, in the caller's thread.
+        with contextlib.suppress(Exception):
+            importlib.import_module(module)
+
+    thread = threading.Thread(target=target, name=f"import {module}")
+    thread.start()
+    thread.join()
+
+
+#: Envs with an open renderer, closed at interpreter exit if nobody did (see MujocoRendering).
+_open_renderers: weakref.WeakSet[MujocoRendering] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_renderers() -> None:
+    # At exit, before the interpreter tears modules down: the renderers' own __del__ would run
+    # after and fail to free their contexts with the OpenGL modules already gone.
+    for env in list(_open_renderers):
+        env.close()
+
+
+class MujocoRendering:
+    """The renderer of a MuJoCo reacher, for envs with ``model``, ``data``, ``render_mode``,
+    ``width`` and ``height``: opened by the first :meth:`_render`, freed by :meth:`close`.
+
+    An env nobody closes frees its renderer when it is garbage collected, or at interpreter
+    exit (an ``atexit`` hook closes every env whose renderer is still open).
+    """
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    render_mode: str | None
+    width: int
+    height: int
+    _renderer: Any = None
+
+    def _render(self, camera: dict[str, Any], camera_name: str | None = None) -> Any:
+        """Render a frame in ``render_mode``, opening the renderer with the free ``camera``
+        (gymnasium's ``default_cam_config``) or the model's ``camera_name`` if not open."""
+        if self._renderer is None:
+            self._renderer = make_renderer(
+                self.model,
+                self.data,
+                self.render_mode,
+                self.width,
+                self.height,
+                camera,
+                camera_name=camera_name,
+            )
+            _open_renderers.add(self)
+        return self._renderer.render(self.render_mode)
+
+    def close(self) -> None:
+        """Free the renderer and its OpenGL context (a later render opens a new one); calling
+        it again, or without a renderer, does nothing."""
+        _open_renderers.discard(self)
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
 
 def warn_no_render_mode() -> None:

@@ -15,9 +15,9 @@ from coachgan_envs.arm import ArmSpec
 from coachgan_envs.checks import check_int, check_number
 from coachgan_envs.reacher.common import (
     RENDER_MODES,
+    MujocoRendering,
     check_action,
     check_render_mode,
-    make_renderer,
     warn_no_render_mode,
 )
 from coachgan_envs.reacher.mjcf import (
@@ -29,7 +29,7 @@ from coachgan_envs.reacher.mjcf import (
 )
 
 
-class PlanarReacherEnv(gym.Env, utils.EzPickle):
+class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
     """A planar arm of ``n_links`` hinged links must bring its fingertip to a random target.
 
     Gymnasium's Reacher-v5 generalised to any number of links: the MuJoCo model is generated
@@ -132,7 +132,8 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
     - ``render_mode`` (``None``): ``None``, ``"human"`` (a window) or ``"rgb_array"`` (a
       top-down ``(height, width, 3)`` uint8 image of the whole arena; works without a display
       through OSMesa). ``"human"`` without a display raises ``RuntimeError`` at the first
-      render (GLFW would abort the process).
+      render (GLFW would abort the process). ``close()`` frees the renderer; an env nobody
+      closes frees it when garbage collected or at interpreter exit.
     - ``reward_dist_weight`` (1.0), ``reward_control_weight`` (1.0): reward weights, >= 0.
     - ``frame_skip`` (2): MuJoCo steps of 0.01 s per env step.
     - ``fingertip_offset`` (``None``): fingertip beyond the end of the last link, > 0;
@@ -283,7 +284,6 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         self._ctrl = data.ctrl
         self._actuator_force = data.actuator_force
         self._obs_size = 3 * n + 4
-        self._renderer: Any = None
         # The episode's steps so far and its ISV of reaching the goal (see _goal_info).
         self._step_count = 0
         self._goal_step = -1
@@ -392,30 +392,15 @@ class PlanarReacherEnv(gym.Env, utils.EzPickle):
         if self.render_mode is None:
             warn_no_render_mode()
             return None
-        if self._renderer is None:
-            height = float(self.model.cam_pos[self.model.camera("top").id, 2])
-            # The window's free camera, set like the "top" camera the images come from.
-            free_camera = {
-                "lookat": np.zeros(3),
-                "distance": height,
-                "elevation": -90.0,
-                "azimuth": 90.0,
-            }
-            self._renderer = make_renderer(
-                self.model,
-                self.data,
-                self.render_mode,
-                self.width,
-                self.height,
-                free_camera,
-                camera_name="top" if self.render_mode == "rgb_array" else None,
-            )
-        return self._renderer.render(self.render_mode)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        height = float(self.model.cam_pos[self.model.camera("top").id, 2])
+        # The window's free camera, set like the "top" camera the images come from.
+        free_camera = {
+            "lookat": np.zeros(3),
+            "distance": height,
+            "elevation": -90.0,
+            "azimuth": 90.0,
+        }
+        return self._render(free_camera, "top" if self.render_mode == "rgb_array" else None)
 
     # --- internals, shared with the goal-conditioned variant ------------------------------------
 

@@ -76,9 +76,9 @@ from gymnasium import spaces
 from coachgan_envs.checks import check_int, check_number, check_range
 from coachgan_envs.reacher.common import (
     RENDER_MODES,
+    MujocoRendering,
     check_action,
     check_render_mode,
-    make_renderer,
     warn_no_render_mode,
 )
 
@@ -195,13 +195,15 @@ _XML = """
 </mujoco>
 """
 
+#: Where the free camera looks: the middle of the hanging arm.
+_LOOKAT = np.array([0.0, 0.0, -4.0])
 _GOAL_RGBA = np.array([0.1, 0.8, 0.2, 0.55], dtype=np.float32)
 #: Brighter and opaque while the hand is in the goal, like Unity's ``GoalOn`` sphere.
 _GOAL_ON_RGBA = np.array([0.3, 1.0, 0.4, 0.85], dtype=np.float32)
 _RESET_OPTIONS = ("goal_angle", "goal_speed", "goal_orbit_radius", "goal_height", "qpos", "qvel")
 
 
-class UnityReacherEnv(gym.Env):
+class UnityReacherEnv(MujocoRendering, gym.Env):
     """A double-jointed arm must keep its hand in a goal sphere that circles it (Unity Reacher).
 
     The Unity ML-Agents Reacher (see the module docstring for the Unity facts it follows) in
@@ -299,7 +301,8 @@ class UnityReacherEnv(gym.Env):
     - ``frame_skip`` (4): 0.02 s physics steps per env step (Unity's decision period).
     - ``reset_noise_scale`` (0.0): uniform noise on the initial joint angles (rad) and speeds.
     - ``render_mode`` (``None``): ``None``, ``"rgb_array"`` (``height x width x 3`` uint8,
-      offscreen, no display needed) or ``"human"`` (a MuJoCo viewer window).
+      offscreen, no display needed) or ``"human"`` (a MuJoCo viewer window). ``close()`` frees
+      the renderer; an env nobody closes frees it when garbage collected or at interpreter exit.
     - ``width``, ``height`` (480): size of the rendered image.
 
     ``reset(options=...)`` accepts ``"goal_angle"`` (rad), ``"goal_speed"`` (rad/s),
@@ -381,7 +384,6 @@ class UnityReacherEnv(gym.Env):
         self._goal = [0.0, GOAL_ORBIT_RADIUS, 0.0]
         self._distance = math.inf
         self._in_goal = False
-        self._renderer: Any = None
 
     # --- state --------------------------------------------------------------------------------
 
@@ -536,23 +538,9 @@ class UnityReacherEnv(gym.Env):
         if self.render_mode is None:
             warn_no_render_mode()
             return None
-        if self._renderer is None:
-            camera = {
-                "distance": 42.0,
-                "elevation": -20.0,
-                "azimuth": 90.0,
-                "lookat": np.array([0.0, 0.0, -4.0]),
-            }
-            self._renderer = make_renderer(
-                self.model, self.data, self.render_mode, self.width, self.height, camera
-            )
         self.model.geom_rgba[self._goal_geom] = _GOAL_ON_RGBA if self._in_goal else _GOAL_RGBA
-        return self._renderer.render(self.render_mode)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        camera = {"distance": 42.0, "elevation": -20.0, "azimuth": 90.0, "lookat": _LOOKAT}
+        return self._render(camera)
 
 
 # --- scoring ----------------------------------------------------------------------------------
