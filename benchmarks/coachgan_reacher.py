@@ -53,8 +53,8 @@ import coachgan_envs  # noqa: F401  (registers the reachers)
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
-from coachgan_sb3.evaluation import reach_with_held_poses, reach_with_policy, student_poses
-from coachgan_sb3.expert import NormalizedPolicy
+from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.reacher.evaluation import reach_with_held_poses, reach_with_policy
 
 EXPERT_LINKS = 2
 STUDENT_LINKS = (3, 4)
@@ -128,7 +128,7 @@ def student_scores(
 ) -> tuple[dict[str, float], np.ndarray]:
     """The student's success rates on ``goals`` and its poses' fingertips."""
     arm: ArmSpec = env.unwrapped.arm
-    poses = student_poses(student, goals, seed=seed)
+    poses = student.sample_poses(goals, seed=seed)
     played = reach_with_held_poses(env, poses, goals, seed=HELD_OUT_SEED)
     # What the float32 pose actions command, as the env receives them.
     commanded = arm.denormalize(arm.normalize(poses).astype(np.float32))
@@ -234,7 +234,7 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
         ax.add_patch(plt.Circle(goal, radius, color="tab:red", alpha=0.25))
         ax.plot(*goal, "x", color="tab:red")
         for n_links, (arm, student, _) in figs["students"].items():
-            q = student_poses(student, goal[None], seed=k)[0]
+            q = student.sample_poses(goal[None], seed=k)[0]
             joints = arm.forward_kinematics(q).joints
             tip = arm.forward_kinematics(q).bat_tip
             line = np.vstack([joints, tip])

@@ -49,19 +49,15 @@ from coachgan_sb3 import (
     LearnedFK,
     ReboundPredictor,
 )
-from coachgan_sb3.evaluation import (
+from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.tennis.evaluation import (
     first_action_poses,
     interception_score,
     play_held_poses,
     play_policy,
-    student_poses,
 )
-from coachgan_sb3.expert import (
-    NormalizedPolicy,
-    held_bat_rebounds,
-    record_isv,
-    train_expert,
-)
+from coachgan_sb3.coachgan.tennis.expert import train_expert
+from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds, record_isv
 
 STUDENT_JOINTS = 5
 EXPERT_JOINTS = 4
@@ -260,7 +256,7 @@ def run_seed(
         log(f"[seed {seed}] student {name}: {steps} steps")
         seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
         model.save(artifacts / f"student_{name}.zip")
-        results[name] = score_poses(name, arm5, env5, student_poses(model, held, seed=seed), held)
+        results[name] = score_poses(name, arm5, env5, model.sample_poses(held, seed=seed), held)
         log(f"  {name}: {results[name]}")
 
     results["fake_expert_generator"] = score_poses(
@@ -380,7 +376,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
         "rebound_speed": "tab:green",
     }
     for name, colour in colours.items():
-        q = student_poses(figs["students"][name], np.repeat(c[None], 2048, 0), seed=1)
+        q = figs["students"][name].sample_poses(np.repeat(c[None], 2048, 0), seed=1)
         pos = arm5.bat_position(q)
         ax.scatter(pos[:, 0], pos[:, 1], s=2, alpha=0.3, color=colour, label=name)
     ax.plot(*expert_bat[0], "*", ms=14, color="lime", mec="k", label="expert")

@@ -5,10 +5,16 @@
 and stable-baselines3, which is why they live apart from the torch-free ``coachgan_envs``.
 """
 
-from coachgan_sb3.callbacks import TeacherTrainingCallback
-from coachgan_sb3.coachgan import CoachGANPolicy, CoachGANStudent
-from coachgan_sb3.gan import ConditionalWGANGP
-from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor
+from coachgan_sb3.coachgan import (
+    AnalyticFK,
+    CoachGANPolicy,
+    CoachGANStudent,
+    ConditionalWGANGP,
+    ISVChain,
+    LearnedFK,
+    ReboundPredictor,
+    TeacherTrainingCallback,
+)
 from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 __all__ = [

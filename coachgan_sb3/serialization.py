@@ -34,11 +34,22 @@ def module_spec(module: nn.Module) -> dict[str, Any]:
     return {"class": f"{cls.__module__}:{cls.__qualname__}", "config": module.get_config()}
 
 
+#: Where the classes of module files saved before the CoachGAN stages got their own modules live.
+_MOVED = {
+    "coachgan_sb3.gan:ConditionalWGANGP": "coachgan_sb3.coachgan.teacher:ConditionalWGANGP",
+    "coachgan_sb3.isv:AnalyticFK": "coachgan_sb3.coachgan.isv_maps:AnalyticFK",
+    "coachgan_sb3.isv:LearnedFK": "coachgan_sb3.coachgan.isv_maps:LearnedFK",
+    "coachgan_sb3.isv:ISVChain": "coachgan_sb3.coachgan.isv_maps:ISVChain",
+    "coachgan_sb3.isv:ReboundPredictor": "coachgan_sb3.coachgan.tennis.isv_maps:ReboundPredictor",
+}
+
+
 def build_module(spec: dict[str, Any]) -> nn.Module:
     """A new module of the class and configuration recorded by :func:`module_spec`."""
-    module_name, _, class_name = spec["class"].partition(":")
+    path = _MOVED.get(spec["class"], spec["class"])
+    module_name, _, class_name = path.partition(":")
     if not module_name.startswith("coachgan_sb3."):
-        raise ValueError(f"refusing to build {spec['class']!r}: not a coachgan_sb3 module")
+        raise ValueError(f"refusing to build {path!r}: not a coachgan_sb3 module")
     cls = getattr(importlib.import_module(module_name), class_name)
     return cls.from_config(spec["config"])
 

@@ -18,8 +18,9 @@ import torch
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from coachgan_envs import ArmSpec, LaunchRanges
 from coachgan_sb3 import CoachGANStudent, ConditionalWGANGP, TeacherTrainingCallback
-from coachgan_sb3.evaluation import interception_score, student_poses
-from coachgan_sb3.expert import record_isv, train_expert
+from coachgan_sb3.coachgan.tennis.evaluation import interception_score
+from coachgan_sb3.coachgan.tennis.expert import train_expert
+from coachgan_sb3.coachgan.tennis.isv_data import record_isv
 
 
 def main() -> None:
@@ -47,7 +48,7 @@ def main() -> None:
 
     # 4. Interception on 500 new balls: one sampled pose each, arm held, ball flown.
     balls = LaunchRanges().sample(np.random.default_rng(12_345), 500)
-    score = interception_score(ArmSpec.default(5), student_poses(student, balls), balls)
+    score = interception_score(ArmSpec.default(5), student.sample_poses(balls), balls)
     print(f"5-joint student intercepts {score:.1%} of 500 balls")
     student.save("coachgan_student_5j.zip")
 

@@ -8,8 +8,8 @@ import torch
 
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
 from coachgan_envs.tennis.interception import ball_paths
-from coachgan_sb3.gan import ConditionalWGANGP
-from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor, free_flight_misses
+from coachgan_sb3.coachgan import AnalyticFK, ConditionalWGANGP, ISVChain, LearnedFK
+from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor, free_flight_misses
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
 

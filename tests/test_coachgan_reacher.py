@@ -16,7 +16,7 @@ from coachgan_envs.reacher.mjcf import reacher_arm
 from coachgan_envs.reacher.planar import PlanarReacherEnv
 from coachgan_envs.wrappers import GoalISVRecorder
 from coachgan_sb3 import AnalyticFK, CoachGANPolicy, CoachGANStudent, ConditionalWGANGP
-from coachgan_sb3.evaluation import reach_with_held_poses, reach_with_policy, student_poses
+from coachgan_sb3.coachgan.reacher.evaluation import reach_with_held_poses, reach_with_policy
 from coachgan_sb3.serialization import build_module, module_spec
 
 
@@ -121,7 +121,7 @@ def test_reacher_student_learns_to_reach_without_stepping_its_env(teacher):
     arm = env.unwrapped.arm
 
     def fingertip_errors():
-        q = student_poses(student, goals, seed=0)
+        q = student.sample_poses(goals, seed=0)
         return np.linalg.norm(arm.forward_kinematics(q).bat_tip - goals, axis=1)
 
     before = fingertip_errors()

@@ -16,12 +16,17 @@ import coachgan_envs  # noqa: F401
 from coachgan_envs import ArmSpec, LaunchRanges
 from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_envs.wrappers import ISVRecorder
-from coachgan_sb3.callbacks import TeacherTrainingCallback
 from coachgan_sb3.coachgan import CoachGANStudent
-from coachgan_sb3.evaluation import interception_score, play_held_poses, student_poses
-from coachgan_sb3.expert import held_bat_rebounds
-from coachgan_sb3.gan import ConditionalWGANGP
-from coachgan_sb3.isv import AnalyticFK, ISVChain, LearnedFK, ReboundPredictor
+from coachgan_sb3.coachgan import (
+    AnalyticFK,
+    ConditionalWGANGP,
+    ISVChain,
+    LearnedFK,
+    ReboundPredictor,
+    TeacherTrainingCallback,
+)
+from coachgan_sb3.coachgan.tennis.evaluation import interception_score, play_held_poses
+from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
 from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 
@@ -49,9 +54,9 @@ def test_student_learns_without_stepping_its_env(teacher):
     )
     held = LaunchRanges().sample(np.random.default_rng(1), 300)
     arm5 = ArmSpec.default(5)
-    before = interception_score(arm5, student_poses(student, held), held)
+    before = interception_score(arm5, student.sample_poses(held), held)
     student.learn(400)
-    after = interception_score(arm5, student_poses(student, held), held)
+    after = interception_score(arm5, student.sample_poses(held), held)
     assert env.steps == 0
     assert student.num_timesteps == 400
     assert after > before + 0.1

@@ -7,10 +7,10 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
 from coachgan_envs import LaunchRanges, Tennis2DEnv
-from coachgan_sb3.evaluation import play_policy
-from coachgan_sb3.expert import (
+from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.tennis.evaluation import play_policy
+from coachgan_sb3.coachgan.tennis.expert import (
     KeepBestInterception,
-    NormalizedPolicy,
     make_tennis_vec_env,
     train_expert,
 )

@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 
 from coachgan_envs.checks import check_int, check_ints
-from coachgan_sb3.gan import mlp
+from coachgan_sb3.nn import mlp
 
 ObsType = TypeVar("ObsType", np.ndarray, torch.Tensor)
 

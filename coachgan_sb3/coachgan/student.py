@@ -18,11 +18,12 @@ from torch import nn
 
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.checks import check_int
+from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
+from coachgan_sb3.coachgan.isv_maps import AnalyticFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
-from coachgan_sb3.gan import ConditionalWGANGP
-from coachgan_sb3.isv import AnalyticFK
+from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
+from coachgan_sb3.nn import as_float_tensor, frozen
 from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
-from coachgan_sb3.utils import check_base_arguments, check_env_to_learn, frozen
 
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
@@ -333,6 +334,26 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     def pose_to_joint_angles(self, actions: torch.Tensor) -> torch.Tensor:
         """Joint angles (rad) for normalised pose actions in ``[-1, 1]``."""
         return self._q_low + (actions + 1.0) * self._q_half
+
+    def sample_poses(
+        self, conditions: np.ndarray, deterministic: bool = False, seed: int = 0
+    ) -> np.ndarray:
+        """One pose (joint angles, rad, float64) per condition ``(n, condition_dim)`` from the
+        generator: with noise ``z`` drawn from a torch generator seeded ``seed``, or ``z = 0``
+        if ``deterministic`` (what ``predict(obs, deterministic=True)`` commands)."""
+        policy = self.policy
+        c = as_float_tensor(conditions, device=policy.device)
+        if c.ndim != 2 or c.shape[1] != policy.condition_dim:
+            raise ValueError(
+                f"conditions must have shape (n, {policy.condition_dim}), got {tuple(c.shape)}"
+            )
+        z = torch.zeros(c.shape[0], policy.latent_dim)
+        if not deterministic:
+            gen = torch.Generator().manual_seed(seed)
+            z = torch.randn(c.shape[0], policy.latent_dim, generator=gen)
+        with torch.no_grad():
+            q = self.pose_to_joint_angles(policy.generate(c, z.to(policy.device)))
+        return q.cpu().numpy().astype(np.float64)
 
     def _draw_conditions(self) -> None:
         """Conditions from ``n_conditions`` env resets (the env is never stepped)."""

@@ -21,10 +21,10 @@ from stable_baselines3.common.type_aliases import (
 from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.td3.policies import Actor
-from torch import nn
 from torch.nn import functional as F
 
 from coachgan_envs.checks import check_int, check_number
+from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
 from coachgan_sb3.mbddpg.callbacks import DemoDiscriminatorCallback
 from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
@@ -33,20 +33,12 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
+from coachgan_sb3.nn import frozen, gradient_penalty
 from coachgan_sb3.serialization import CheckedLoad
-from coachgan_sb3.utils import check_base_arguments, check_env_to_learn, frozen
 
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
 DEMO_REWARD_MODES = ("replace", "add")
-
-
-def gradient_penalty(critic: nn.Module, real: th.Tensor, fake: th.Tensor) -> th.Tensor:
-    """WGAN-GP penalty: (||grad critic(x)|| - 1)^2 at random points between real and fake."""
-    alpha = th.rand(real.shape[0], 1, device=real.device)
-    mixed = (alpha * real + (1 - alpha) * fake).requires_grad_(True)
-    (grads,) = th.autograd.grad(critic(mixed).sum(), mixed, create_graph=True)
-    return ((grads.norm(2, dim=1) - 1) ** 2).mean()
 
 
 def load_demonstrations(

@@ -24,11 +24,11 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.tennis.court import LaunchRanges
 from coachgan_envs.tennis.env import Tennis2DEnv
 from coachgan_envs.wrappers import ISVRecorder
-from coachgan_sb3.evaluation import play_policy
+from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.tennis.evaluation import play_policy
 
 EXPERT_ENV_KWARGS = {"control": "pose", "contact_bonus": 2.0}
 
@@ -100,25 +100,6 @@ def train_expert(
     return model.learn(total_timesteps, callback=callbacks, progress_bar=progress_bar)
 
 
-def observation_normalizer(model: PPO):
-    """The function that turns raw observations into what ``model`` was trained on."""
-    env = model.get_env()
-    if isinstance(env, VecNormalize):
-        return env.normalize_obs
-    return lambda obs: obs
-
-
-class NormalizedPolicy:
-    """``model`` behind a ``predict`` that takes raw env observations (normalising them as the
-    model's ``VecNormalize`` does), for evaluation on a plain env."""
-
-    def __init__(self, model: PPO) -> None:
-        self.model, self.normalize = model, observation_normalizer(model)
-
-    def predict(self, obs: np.ndarray, deterministic: bool = True):
-        return self.model.predict(self.normalize(obs), deterministic=deterministic)
-
-
 class KeepBestInterception(BaseCallback):
     """Every ``eval_freq`` env steps and at the end of training, play ``launches`` on ``env``
     with the deterministic policy; when training ends, restore the weights and observation
@@ -173,69 +154,3 @@ class KeepBestInterception(BaseCallback):
         if obs_rms is not None:
             self.model.get_env().obs_rms = obs_rms
         self.logger.record("eval/best_validation_interception", self.best_interception)
-
-
-def record_isv(
-    model: PPO,
-    n_episodes: int,
-    seed: int = 1,
-    deterministic: bool = False,
-    n_envs: int = 8,
-    n_joints: int = 4,
-) -> ISVDataset:
-    """Play ``n_episodes`` with the expert on fresh recorded envs; their ISV dataset.
-
-    Actions are sampled from the policy unless ``deterministic``: the expert's own variability
-    shows the teacher a wider set of good bat positions than its single best guess.
-    """
-    venv = make_tennis_vec_env(n_envs, seed, n_joints)
-    normalize = observation_normalizer(model)
-    obs = venv.reset()
-    finished = 0
-    while finished < n_episodes:
-        actions, _ = model.predict(normalize(obs), deterministic=deterministic)
-        obs, _, dones, _ = venv.step(actions)
-        finished += int(np.sum(dones))
-    parts = venv.env_method("dataset")
-    venv.close()
-    dataset = ISVDataset.concatenate(parts)
-    return dataset[:n_episodes]
-
-
-def held_bat_rebounds(dataset: ISVDataset, n_joints: int = 4) -> ISVDataset:
-    """Replay every contact of ``dataset`` with the expert's arm held in its contact pose from
-    the start, and record the rebound off that still bat.
-
-    A swinging expert adds its bat's speed to the ball, which no function of (launch, bat
-    position) can predict; the held replays give the rebound a pose alone decides, which is
-    also what a student's held pose will meet. Rows whose replay does not intercept are
-    dropped; the result keeps the original bat positions and conditions of the kept rows.
-    """
-    env = gym.make("Tennis2D-v0", n_joints=n_joints, control="pose").unwrapped
-    keep, velocities, positions = [], [], []
-    for i, (c, q) in enumerate(zip(dataset.condition, dataset.contact_joint_angles, strict=True)):
-        if not dataset.intercepted[i]:
-            continue
-        action = env.arm.normalize(q).astype(np.float32)
-        env.reset(
-            options={"condition": c, "joint_angles": env.arm.clip(env.arm.denormalize(action))}
-        )
-        for _ in range(150):
-            _, _, terminated, _, info = env.step(action)
-            if terminated or info["bat_contact"]:
-                break
-        if info["intercepted"]:
-            keep.append(i)
-            velocities.append(info["rebound_velocity"])
-            positions.append(info["bat_position"])
-    rows = dataset[np.array(keep, dtype=int)]
-    return ISVDataset(
-        **{
-            f: getattr(rows, f)
-            for f in ISVDataset.fields
-            if f not in ("rebound_velocity", "bat_position")
-        },
-        bat_position=np.array(positions).reshape(-1, 2),
-        rebound_velocity=np.array(velocities).reshape(-1, 2),
-        metadata={**rows.metadata, "rebound": "held-bat replay of each contact"},
-    )

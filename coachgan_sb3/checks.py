@@ -1,28 +1,12 @@
-"""Small helpers shared by the algorithms: torch freezing and argument checks."""
+"""Argument checks shared by the algorithms, beyond those of :mod:`coachgan_envs.checks`."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
-from torch import nn
 
 from coachgan_envs.checks import check_int, check_number
-
-
-@contextmanager
-def frozen(*modules: nn.Module | None) -> Iterator[None]:
-    """Let gradients flow through ``modules`` without computing (or storing) their own."""
-    params = [p for m in modules if m is not None for p in m.parameters() if p.requires_grad]
-    for p in params:
-        p.requires_grad_(False)
-    try:
-        yield
-    finally:
-        for p in params:
-            p.requires_grad_(True)
 
 
 def check_base_arguments(

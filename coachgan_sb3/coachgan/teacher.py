@@ -17,44 +17,14 @@ from typing import Any
 
 import numpy as np
 import torch
+from stable_baselines3.common.callbacks import BaseCallback
 from torch import nn
 
 from coachgan_envs.checks import check_fraction, check_int, check_ints, check_number
+from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.wrappers import ISVRecorder
+from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
-
-
-def mlp(in_dim: int, out_dim: int, hidden: Sequence[int]) -> nn.Sequential:
-    """A ReLU multilayer perceptron with a linear output layer."""
-    layers: list[nn.Module] = []
-    for width in hidden:
-        layers += [nn.Linear(in_dim, width), nn.ReLU()]
-        in_dim = width
-    layers.append(nn.Linear(in_dim, out_dim))
-    return nn.Sequential(*layers)
-
-
-class Standardizer(nn.Module):
-    """Per-feature ``(x - mean) / std``, with statistics fitted once on data (saved as buffers)."""
-
-    def __init__(self, dim: int) -> None:
-        super().__init__()
-        self.register_buffer("mean", torch.zeros(dim))
-        self.register_buffer("std", torch.ones(dim))
-
-    def fit(self, data: torch.Tensor) -> None:
-        self.mean.copy_(data.mean(dim=0))
-        self.std.copy_(data.std(dim=0).clamp_min(1e-6))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.std
-
-    def inverse(self, x: torch.Tensor) -> torch.Tensor:
-        return x * self.std + self.mean
-
-
-def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Tensor:
-    """A float32 tensor copy of an array-like (datasets hand out read-only arrays)."""
-    return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
 
 
 class ConditionalWGANGP(nn.Module):
@@ -418,3 +388,100 @@ class ConditionalWGANGP(nn.Module):
             "uninformed": ((uninformed - ref_zero) / (ref_real - ref_zero)).item(),
             "fake": ((fake - ref_zero) / (ref_real - ref_zero)).item(),
         }
+
+
+class TeacherTrainingCallback(BaseCallback):
+    """Train a teacher on the ISV rows an expert produces while it learns.
+
+    Every env of the algorithm must be wrapped in
+    :class:`~coachgan_envs.wrappers.ISVRecorder`. Every ``train_freq`` calls the callback
+    gathers the episodes recorded since its last visit, keeps the successful ones (or the
+    intercepted ones) and, once it has ``min_rows`` of them, trains the teacher for
+    ``gradient_steps`` generator steps on all rows gathered so far. It trains once more when
+    learning ends, so the expert's run finishes with its teacher ready.
+
+    Args:
+        teacher: the :class:`ConditionalWGANGP` to train.
+        train_freq: callback calls (env steps of one env) between trainings, >= 1.
+        gradient_steps: teacher generator steps per training, >= 1.
+        min_rows: rows needed before the first training, >= 1.
+        keep: ``"success"`` (intercepted and returned to the wall) or ``"intercepted"``.
+        recent: train on at most this many (>= 1) of the newest rows (``None``: all). The expert
+            improves while it learns; its early episodes show a worse player.
+        verbose: 0 silent, 1 a line per training.
+    """
+
+    def __init__(
+        self,
+        teacher: ConditionalWGANGP,
+        train_freq: int = 10_000,
+        gradient_steps: int = 200,
+        min_rows: int = 256,
+        keep: str = "success",
+        recent: int | None = None,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if keep not in ("success", "intercepted"):
+            raise ValueError(f"keep must be 'success' or 'intercepted', got {keep!r}")
+        for name, value in (
+            ("train_freq", train_freq),
+            ("gradient_steps", gradient_steps),
+            ("min_rows", min_rows),
+        ):
+            check_int(name, value)
+        if recent is not None:
+            check_int("recent", recent)
+        self.teacher, self.train_freq, self.gradient_steps = teacher, train_freq, gradient_steps
+        self.min_rows, self.keep, self.recent = min_rows, keep, recent
+        self.dataset: ISVDataset | None = None
+        self.n_trainings = 0
+        self._seen: list[int] = []
+
+    def _init_callback(self) -> None:
+        # Refused here, when learning starts, rather than at the first training
+        if not all(self.training_env.env_is_wrapped(ISVRecorder)):
+            raise ValueError(
+                "TeacherTrainingCallback reads the episodes of every env of the algorithm: wrap "
+                "each of them in coachgan_envs.wrappers.ISVRecorder, e.g. "
+                "ISVRecorder(gym.make('Tennis2D-v0', control='pose'))"
+            )
+        self._seen = [0] * self.training_env.num_envs
+
+    def gather(self) -> ISVDataset | None:
+        """Add the episodes recorded since the last call to :attr:`dataset`; return it."""
+        new = []
+        for i, start in enumerate(self._seen):
+            (rows,) = self.training_env.env_method("dataset", start, indices=[i])
+            self._seen[i] += len(rows)
+            new.append(rows.successful() if self.keep == "success" else rows.intercepted_only())
+        parts = ([self.dataset] if self.dataset is not None else []) + new
+        self.dataset = ISVDataset.concatenate(parts)
+        return self.dataset
+
+    def train_teacher(self) -> bool:
+        """Gather and, with enough rows, train the teacher; True if it trained."""
+        data = self.gather()
+        if len(data) < self.min_rows:
+            return False
+        if self.recent is not None:
+            data = data[len(data) - min(len(data), self.recent) :]
+        self.teacher.train()
+        self.teacher.fit(data.condition, data.bat_position, n_steps=self.gradient_steps)
+        self.teacher.eval()
+        self.n_trainings += 1
+        history = self.teacher.history
+        for key in ("critic_loss", "generator_loss", "wasserstein", "gradient_penalty"):
+            self.logger.record(f"teacher/{key}", history[key][-1])
+        self.logger.record("teacher/rows", len(data))
+        if self.verbose:
+            print(f"teacher trained on {len(data)} rows (training {self.n_trainings})")
+        return True
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.train_freq == 0:
+            self.train_teacher()
+        return True
+
+    def _on_training_end(self) -> None:
+        self.train_teacher()

@@ -1,0 +1,95 @@
+"""Task metrics: the CoachGAN paper's interception score (Figure 11) and wall accuracy on
+Tennis2D, and goal reaching on the planar reachers."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from coachgan_envs.arm import ArmSpec
+from coachgan_envs.tennis.court import Court
+from coachgan_envs.tennis.env import Tennis2DEnv
+from coachgan_envs.tennis.interception import check_interception
+
+
+def _resets(env: Tennis2DEnv, conditions: np.ndarray, seed: int | None, poses=None):
+    """Reset ``env`` to each condition in turn (and pose, if given); the first reset is seeded,
+    which fixes the rest-pose noise of every episode."""
+    for i, condition in enumerate(conditions):
+        options = {"condition": condition}
+        if poses is not None:
+            options["joint_angles"] = poses[i]
+        yield condition, env.reset(seed=seed if i == 0 else None, options=options)[0]
+
+
+def first_action_poses(
+    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray, seed: int | None = 0
+) -> np.ndarray:
+    """The target pose a pose-control policy commands at the start of each launch."""
+    obs = np.stack([o for _, o in _resets(env, conditions, seed)])
+    actions, _ = model.predict(obs, deterministic=True)
+    return env.arm.clip(env.arm.denormalize(np.clip(actions, -1.0, 1.0)))
+
+
+def interception_score(
+    arm: ArmSpec, poses: np.ndarray, conditions: np.ndarray, court: Court | None = None
+) -> float:
+    """Fraction of launches intercepted with the arm held in the given pose (Figure 11)."""
+    return float(check_interception(arm, poses, conditions, court).intercepted.mean())
+
+
+def play_held_poses(
+    env: Tennis2DEnv, poses: np.ndarray, conditions: np.ndarray, seed: int | None = 0
+) -> dict[str, float]:
+    """Play each launch out with the arm held in its pose from the start (pose control).
+
+    Returns the fraction intercepted, the fraction returned to the wall, and the mean distance
+    (m) of the wall impact from the target over the returned balls.
+    """
+    if env.control != "pose":
+        raise ValueError(f"play_held_poses needs a pose-control env, got control={env.control!r}")
+    actions = env.arm.normalize(np.asarray(poses)).astype(np.float32)
+    held = env.arm.clip(env.arm.denormalize(actions))  # what the float32 actions command
+    results = [
+        _play(env, lambda obs, a=action: a)
+        for action, _ in zip(actions, _resets(env, conditions, seed, held), strict=True)
+    ]
+    return _summary(results, conditions)
+
+
+def play_policy(
+    model: BaseAlgorithm, env: Tennis2DEnv, conditions: np.ndarray, seed: int | None = 0
+) -> dict[str, float]:
+    """Play each launch out with a policy acting every step (deterministic), from the rest pose;
+    the same summary as :func:`play_held_poses`."""
+    results = [
+        _play(env, lambda o: model.predict(o, deterministic=True)[0], obs)
+        for _, obs in _resets(env, conditions, seed)
+    ]
+    return _summary(results, conditions)
+
+
+def _play(env: Tennis2DEnv, act, obs: np.ndarray | None = None) -> dict[str, Any]:
+    info: dict[str, Any] = {}
+    for _ in range(150):  # the registered episode length
+        obs, _, terminated, _, info = env.step(act(obs))
+        if terminated:
+            break
+    return info
+
+
+def _summary(infos: list[dict[str, Any]], conditions: np.ndarray) -> dict[str, float]:
+    n = len(infos)
+    offsets = [
+        abs(info["wall_impact_height"] - c[4])
+        for info, c in zip(infos, conditions, strict=True)
+        if info["is_success"]
+    ]
+    return {
+        "interception": float(np.mean([info["intercepted"] for info in infos])) if n else math.nan,
+        "returned": len(offsets) / n if n else math.nan,
+        "wall_error": float(np.mean(offsets)) if offsets else math.nan,
+    }

@@ -1,0 +1,140 @@
+"""Tennis2D's ISV map beyond kinematics: the ball's rebound velocity predicted from the bat
+position at contact (the paper's third configuration, section 4.2), and the bat positions that
+miss the ball which teach it where no rebound happens."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from coachgan_envs.tennis.court import Court
+from coachgan_envs.tennis.interception import ball_paths
+from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp
+
+
+def free_flight_misses(
+    conditions: np.ndarray,
+    bat_positions: np.ndarray,
+    rng: np.random.Generator,
+    n: int,
+    court: Court | None = None,
+    clearance: float = 0.2,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` bat positions that miss the ball, with the ball's velocity as it passes them.
+
+    Positions are drawn uniformly around the recorded ones (the box enlarged by half its size
+    each way), each with a recorded launch; a position whose distance to the ball's free-flight
+    path stays above ``clearance`` (more than bat, ball and half a bat length) cannot touch it,
+    and the ball's velocity at its closest approach is what "just after contact" means there.
+    Returns ``(conditions, bat_positions, velocities)``.
+    """
+    court = court or Court()
+    low, high = bat_positions.min(axis=0), bat_positions.max(axis=0)
+    low, high = 1.5 * low - 0.5 * high, 1.5 * high - 0.5 * low
+    picks = rng.integers(len(conditions), size=2 * n)
+    c = conditions[picks]
+    p = rng.uniform(low, high, size=(2 * n, 2))
+    path = ball_paths(c, court, 150 * court.substeps)  # (K, 2n, 2)
+    dist = np.linalg.norm(path - p, axis=-1)
+    k = dist.argmin(axis=0)
+    miss = dist[k, np.arange(2 * n)] > clearance
+    t = (k + 1) * court.substep_dt
+    v = np.stack([c[:, 2], c[:, 3] - court.gravity * t], axis=1)
+    return c[miss][:n], p[miss][:n], v[miss][:n]
+
+
+class ReboundPredictor(nn.Module):
+    """Predicts the ball's velocity just after bat contact from ``(condition, bat position)``.
+
+    Fitted on recorded contacts, and (``miss_fraction > 0``) on bat positions that miss the
+    ball, labelled with the ball's unchanged velocity (:func:`free_flight_misses`): trained on
+    contacts alone it answers a plausible rebound for any bat position, even one the ball never
+    reaches, and a student learning through it is rewarded for bats beside the path.
+
+    Args:
+        condition_dim: size of the condition (5 for Tennis2D).
+        hidden: hidden layer widths.
+    """
+
+    def __init__(self, condition_dim: int = 5, hidden: Sequence[int] = (128, 128)) -> None:
+        super().__init__()
+        self.condition_dim, self.hidden = condition_dim, tuple(int(h) for h in hidden)
+        self.condition_norm = Standardizer(condition_dim)
+        self.position_norm = Standardizer(2)
+        self.output_norm = Standardizer(2)
+        self.net = mlp(condition_dim + 2, 2, self.hidden)
+
+    def get_config(self) -> dict[str, Any]:
+        return {"condition_dim": self.condition_dim, "hidden": list(self.hidden)}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> ReboundPredictor:
+        return cls(**config)
+
+    def forward(self, condition: torch.Tensor, bat_position: torch.Tensor) -> torch.Tensor:
+        inputs = torch.cat([self.condition_norm(condition), self.position_norm(bat_position)], -1)
+        return self.output_norm.inverse(self.net(inputs.float()))
+
+    def fit(
+        self,
+        conditions: np.ndarray,
+        bat_positions: np.ndarray,
+        rebound_velocities: np.ndarray,
+        n_steps: int = 4_000,
+        batch_size: int = 256,
+        learning_rate: float = 1e-3,
+        val_fraction: float = 0.2,
+        miss_fraction: float = 0.5,
+        seed: int = 0,
+    ) -> dict[str, float]:
+        """Fit on recorded contacts (plus ``miss_fraction`` times as many misses); returns the
+        validation error on held-out contacts in m/s (``mean_error``, ``p95_error``) and their
+        mean speed (``mean_speed``)."""
+        c, p, v = (as_float_tensor(a) for a in (conditions, bat_positions, rebound_velocities))
+        n = c.shape[0]
+        if n < 10 or p.shape != (n, 2) or v.shape != (n, 2) or c.shape[1] != self.condition_dim:
+            raise ValueError(
+                f"need at least 10 contacts with conditions (n, {self.condition_dim}), bat "
+                f"positions (n, 2) and rebound velocities (n, 2); got {tuple(c.shape)}, "
+                f"{tuple(p.shape)}, {tuple(v.shape)}"
+            )
+        gen = torch.Generator().manual_seed(seed)
+        order = torch.randperm(n, generator=gen)
+        n_val = max(1, round(n * val_fraction))
+        val, train = order[:n_val], order[n_val:]
+        if miss_fraction > 0:
+            rng = np.random.default_rng(seed)
+            extra = free_flight_misses(
+                np.asarray(conditions)[train.numpy()],
+                np.asarray(bat_positions)[train.numpy()],
+                rng,
+                round(miss_fraction * train.numel()),
+            )
+            c, p, v = (
+                torch.cat([t, as_float_tensor(e)]) for t, e in zip((c, p, v), extra, strict=True)
+            )
+            train = torch.cat([train, torch.arange(n, c.shape[0])])
+        self.condition_norm.fit(c[train])
+        self.position_norm.fit(p[train])
+        self.output_norm.fit(v[train])
+        optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
+        for _ in range(n_steps):
+            idx = train[torch.randint(train.numel(), (batch_size,), generator=gen)]
+            inputs = torch.cat([self.condition_norm(c[idx]), self.position_norm(p[idx])], -1)
+            loss = ((self.net(inputs) - self.output_norm(v[idx])) ** 2).mean()
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            schedule.step()
+        with torch.no_grad():
+            error = (self(c[val], p[val]) - v[val]).norm(dim=-1)
+        return {
+            "mean_error": error.mean().item(),
+            "p95_error": error.quantile(0.95).item(),
+            "mean_speed": v[val].norm(dim=-1).mean().item(),
+        }
