@@ -16,9 +16,9 @@ import coachgan_envs  # noqa: F401
 from coachgan_envs import ArmSpec, LaunchRanges
 from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_envs.wrappers import ISVRecorder
-from coachgan_sb3.coachgan import CoachGANStudent
 from coachgan_sb3.coachgan import (
     AnalyticFK,
+    CoachGANStudent,
     ConditionalWGANGP,
     ISVChain,
     LearnedFK,
