@@ -234,6 +234,12 @@ def test_goal_arguments_and_reset_options_are_checked():
         env.reset(options={"pose": [0, 0, 0]})
     with pytest.raises(ValueError, match="target"):
         env.reset(options={"target": [1.0, 0.0]})
+    # "condition", the option every CoachGAN arm env takes, is the target
+    obs, _ = env.reset(seed=0, options={"condition": [0.0, 0.1]})
+    start, stop = env.condition_slice
+    np.testing.assert_allclose(obs[start:stop], [0.0, 0.1])
+    with pytest.raises(ValueError, match="'condition' or 'target', not both"):
+        env.reset(options={"condition": [0.0, 0.1], "target": [0.1, 0.0]})
 
 
 @pytest.mark.parametrize("env_id", ["PlanarReacher-v0", "PlanarReacherGoal-v0"])

@@ -84,6 +84,8 @@ def test_observation_layout():
     np.testing.assert_allclose(obs[2 * n : 3 * n], 0.5 * env.max_joint_speed, rtol=1e-6)
     np.testing.assert_allclose(obs[3 * n : 3 * n + 4], env.ball_state, rtol=1e-6)
     np.testing.assert_allclose(obs[3 * n + 4 :], c, rtol=1e-6)  # the condition stays
+    start, stop = env.condition_slice
+    np.testing.assert_array_equal(obs[start:stop], condition_from_observation(obs))
 
 
 def test_same_seed_same_trajectory_bit_for_bit():

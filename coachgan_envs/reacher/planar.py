@@ -116,8 +116,8 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
 
     ``condition_space`` is the ``Box(-target_radius, target_radius, (2,), float64)`` around the
     disc the targets are drawn from, and ``condition_slice = (2n, 2n+2)`` where the
-    observation holds the target: with ``arm`` and ``control``, what a
-    :class:`~coachgan_sb3.CoachGANStudent` reads from its env (in pose control).
+    observation holds the target: with ``arm`` and ``control``, the arm-env protocol a
+    :class:`~coachgan_sb3.CoachGANStudent` reads (:mod:`coachgan_sb3.coachgan.protocol`).
 
     ## Episode end
 
@@ -156,7 +156,8 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
       of the total link length, 0.02 m for the default links (twice the fingertip's radius).
 
     ``reset(options=...)`` accepts ``"joint_angles"`` (``n_links`` angles), ``"joint_velocities"``
-    and ``"target"`` (x, y); each replaces its random draw (the draws still happen, so the rest
+    and ``"condition"`` (the target x, y, as every CoachGAN arm env names its condition;
+    ``"target"`` is the same); each replaces its random draw (the draws still happen, so the rest
     of the episode's randomness does not move). :meth:`set_state` sets ``qpos`` (joint angles,
     then target x, y) and ``qvel`` directly, like MuJoCo envs' ``set_state``.
     """
@@ -339,11 +340,15 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
         options = dict(options or {})
         joint_angles = options.pop("joint_angles", None)
         joint_velocities = options.pop("joint_velocities", None)
-        target = options.pop("target", None)
+        target = options.pop("condition", None)
+        if "target" in options:  # its name before every arm env took "condition"
+            if target is not None:
+                raise ValueError("give reset option 'condition' or 'target', not both")
+            target = options.pop("target")
         if options:
             raise ValueError(
                 f"unknown reset options {sorted(options)}; allowed: 'joint_angles', "
-                "'joint_velocities', 'target'"
+                "'joint_velocities', 'condition' (the target; 'target' is the same)"
             )
         mujoco.mj_resetData(self.model, self.data)
         n, rng = self.n_links, self.np_random

@@ -79,8 +79,10 @@ class Tennis2DEnv(gym.Env):
     ==============================  =========================================  =====
 
     The last five entries, in the order of :data:`CONDITION_NAMES`, are the launch condition
-    ``c`` of the paper's conditional GAN (:func:`condition_from_observation` reads them);
-    ``env.unwrapped.condition`` gives it in float64.
+    ``c`` of the paper's conditional GAN (:func:`condition_from_observation` reads them, and
+    ``condition_slice`` says where they are); ``env.unwrapped.condition`` gives it in float64.
+    With ``arm``, ``control`` and ``condition_space``, this is the arm-env protocol a
+    :class:`~coachgan_sb3.CoachGANStudent` reads (:mod:`coachgan_sb3.coachgan.protocol`).
 
     ## Rewards
 
@@ -224,6 +226,8 @@ class Tennis2DEnv(gym.Env):
         self.condition_space = spaces.Box(
             self.launch_ranges.low, self.launch_ranges.high, dtype=np.float64
         )
+        #: ``(start, stop)`` of the condition in the observation: its last five entries.
+        self.condition_slice = (3 * n + 4, 3 * n + 9)
 
         # The per-step arm state is kept in plain Python floats: on arrays of a few joints,
         # numpy's per-call overhead costs more than the arithmetic (see ``step``).
