@@ -315,6 +315,11 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
     def target(self) -> np.ndarray:
         return self._target_qpos.copy()
 
+    @property
+    def condition(self) -> np.ndarray:
+        """The episode's CoachGAN condition: its target (x, y), float64."""
+        return self.target
+
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Set ``qpos`` (``n_links`` joint angles, target x, y) and ``qvel``, then recompute
         the kinematics (``mj_forward``), as gymnasium's ``MujocoEnv.set_state``."""
