@@ -76,9 +76,6 @@ import io
 import json
 import math
 import os
-import re
-import socket
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
@@ -89,6 +86,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.atomic import atomic_write
 from coachgan_envs.checks import check_int
 from coachgan_envs.tennis.court import CONDITION_NAMES
 
@@ -309,38 +307,6 @@ def _read_member(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo) ->
     return np.lib.format.read_array(buffer, allow_pickle=False)
 
 
-_TEMP_SUFFIX = ".tmp.npz"
-
-
-def _temp_prefix(path: Path) -> str:
-    """How the names of temporary files for ``path`` written on this host start (the writer's
-    pid follows)."""
-    return f".{path.name}.{socket.gethostname()}."
-
-
-def _pid_alive(pid: int) -> bool:
-    if os.name != "posix":
-        return True  # no signal 0 to ask with: never take another process's file
-    try:
-        os.kill(pid, 0)
-    except (ProcessLookupError, OverflowError):
-        return False
-    except PermissionError:  # alive, another user's
-        pass
-    return True
-
-
-def _remove_stale_temp_files(path: Path) -> None:
-    """Remove the temporary files of saves to ``path`` from processes of this host that died
-    mid-save (SIGKILL and SIGTERM run no cleanup); a live writer's file is left alone."""
-    # mkstemp's random part has no dot, so another target's name cannot pass for this one's.
-    pattern = re.compile(rf"{re.escape(_temp_prefix(path))}(\d+)\.\w+{re.escape(_TEMP_SUFFIX)}")
-    for entry in os.scandir(path.parent):
-        match = pattern.fullmatch(entry.name)
-        if match and not _pid_alive(int(match[1])):
-            Path(entry.path).unlink(missing_ok=True)
-
-
 T = TypeVar("T", bound="_ISVTable")
 
 
@@ -543,11 +509,12 @@ class _ISVTable:
         """Write the dataset atomically to one ``.npz`` file.
 
         The file is written to a temporary file in the target directory, synced and then
-        renamed over ``path``, so readers see either the old file or the complete new one. The
-        temporary file is named ``.<name>.<host>.<pid>.<random>.tmp.npz`` (``<name>`` the
-        target's file name, ``<pid>`` the writing process); a process killed mid-save (SIGKILL,
-        SIGTERM) leaves it behind, and the next save to ``path`` on the same host removes those
-        of processes no longer alive.
+        renamed over ``path`` (:func:`~coachgan_envs.atomic.atomic_write`), so readers see
+        either the old file or the complete new one. The temporary file is named
+        ``.<name>.<host>.<pid>.<random>.tmp.npz`` (``<name>`` the target's file name, ``<pid>``
+        the writing process); a process killed mid-save (SIGKILL, SIGTERM) leaves it behind,
+        and the next save to ``path`` on the same host removes those of processes no longer
+        alive.
 
         Args:
             path: Target file. ``.npz`` is appended when the name does not end in it; parent
@@ -559,7 +526,6 @@ class _ISVTable:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
         meta = {
             "schema": self.schema,
             "version": self.schema_version,
@@ -568,22 +534,8 @@ class _ISVTable:
         }
         arrays = {name: getattr(self, name) for name in self.fields}
         arrays[_META_KEY] = np.array(json.dumps(meta))
-        _remove_stale_temp_files(path)
-        # The ".npz" suffix stops np.savez from appending one should it get a name, and the
-        # leading dot keeps the half-written file out of glob("*.npz").
-        fd, tmp = tempfile.mkstemp(
-            dir=path.parent, prefix=f"{_temp_prefix(path)}{os.getpid()}.", suffix=_TEMP_SUFFIX
-        )
-        try:
-            os.chmod(tmp, 0o644)  # mkstemp makes files private; a dataset is shared data
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_write(path) as f:
+            np.savez(f, **arrays)
         return path
 
     @classmethod

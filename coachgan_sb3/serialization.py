@@ -13,7 +13,6 @@ import io
 import json
 import os
 import pathlib
-import tempfile
 import warnings
 import zipfile
 from pathlib import Path
@@ -24,6 +23,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import json_to_data, open_path
 from stable_baselines3.common.type_aliases import GymEnv
 from torch import nn
+
+from coachgan_envs.atomic import atomic_write
 
 SelfCheckedLoad = TypeVar("SelfCheckedLoad", bound=BaseAlgorithm)
 
@@ -55,20 +56,10 @@ def build_module(spec: dict[str, Any]) -> nn.Module:
 
 
 def atomic_torch_save(obj: Any, path: str | os.PathLike[str]) -> Path:
-    """``torch.save`` to a temporary file beside ``path``, then rename it over ``path``."""
+    """``torch.save`` to ``path`` atomically (:func:`coachgan_envs.atomic.atomic_write`)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as f:
+        torch.save(obj, f)
     return path
 
 
