@@ -157,10 +157,11 @@ def test_reacher_student_save_load_keeps_the_condition_slice(teacher, tmp_path):
 
 
 def test_students_saved_before_condition_slice_still_load(tmp_path):
-    """A Tennis2D student saved without ``condition_slice`` loads and reads its last entries."""
+    """A Tennis2D student saved without ``condition_slice`` loads, reads its last entries, and
+    takes the env (whose condition_slice says the same)."""
     env = gym.make("Tennis2D-v0", n_joints=5, control="pose")
     student = CoachGANStudent("MlpPolicy", env, seed=0)
-    assert student.condition_slice is None and student.policy.condition_slice == (19, 24)
+    assert student.condition_slice == [19, 24] and student.policy.condition_slice == (19, 24)
     path = tmp_path / "student.zip"
     student.save(path)
     old = tmp_path / "old.zip"
@@ -176,6 +177,7 @@ def test_students_saved_before_condition_slice_still_load(tmp_path):
         assert "condition_slice" not in json.loads(archive.read("data"))
     loaded = CoachGANStudent.load(old)
     assert loaded.policy.condition_slice == (19, 24)
+    assert CoachGANStudent.load(old, env=env).env is not None
     obs = np.stack([env.reset(seed=s)[0] for s in range(5)])
     np.testing.assert_array_equal(
         loaded.predict(obs, deterministic=True)[0], student.predict(obs, deterministic=True)[0]

@@ -246,10 +246,11 @@ def test_matching_teacher_and_isv_maps_are_accepted():
         (lambda: gym.make("Tennis2D-v0", control="velocity"), "control='pose'"),
         (
             lambda: gym.make("Pendulum-v1"),
-            r"needs a pose-control arm env.*control \('pose'\), arm \(an ArmSpec\) and "
-            r"condition_space \(a Box\).*has no control, arm, condition_space",
+            r"needs an arm env \(coachgan_sb3.coachgan.protocol\).*arm \(an ArmSpec\), control "
+            r"\('pose'\), condition_space \(a Box\) and condition_slice.*has no arm, control, "
+            r"condition_space, condition_slice",
         ),
-        (lambda: gym.make("CartPole-v1"), "needs a pose-control arm env"),
+        (lambda: gym.make("CartPole-v1"), "needs an arm env"),
         (
             lambda: VecNormalize(make_vec_env("Tennis2D-v0", env_kwargs={"control": "pose"})),
             r"VecNormalize.*raw conditions.*never steps.*without VecNormalize",
@@ -340,6 +341,26 @@ def test_teacher_training_callback_needs_isv_recorders():
     assert model.num_timesteps == 0
     with pytest.raises(ValueError, match="recent must be an integer >= 1"):
         TeacherTrainingCallback(small_teacher(), recent=0)
+
+
+def test_teacher_training_callback_takes_the_isv_to_teach():
+    """The teacher learns what ``isv`` picks from the gathered rows: here rebound velocities."""
+    seen = []
+
+    def rebounds(dataset):
+        seen.append(len(dataset))
+        return dataset.condition, dataset.rebound_velocity
+
+    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
+    teacher = small_teacher()
+    callback = TeacherTrainingCallback(
+        teacher, train_freq=10_000, gradient_steps=3, min_rows=1, keep="intercepted", isv=rebounds
+    )
+    PPO("MlpPolicy", env, n_steps=300, batch_size=100, seed=0).learn(600, callback=callback)
+    assert seen == [len(callback.dataset)] and bool(teacher.fitted)
+    assert teacher.history["step"][-1] == 3
+    with pytest.raises(ValueError, match="isv must be a function"):
+        TeacherTrainingCallback(small_teacher(), isv="rebound_velocity")
 
 
 def test_held_bat_rebounds_replay_contacts():

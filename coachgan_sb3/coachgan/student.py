@@ -21,6 +21,7 @@ from coachgan_envs.checks import check_int
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
 from coachgan_sb3.coachgan.isv_maps import AnalyticFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
+from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
 from coachgan_sb3.nn import as_float_tensor, frozen
 from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
@@ -28,8 +29,6 @@ from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
 LOSSES = ("normalized", "wgan", "distance")
-#: The attributes a student's env must have
-ENV_ATTRIBUTES = ("control", "arm", "condition_space")
 
 
 def _differences(ours: dict[str, Any], theirs: dict[str, Any]) -> str:
@@ -47,11 +46,10 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     env: the env only supplies the spaces, the arm geometry and conditions, drawn by
     ``reset()`` into a pool before training.
 
-    The env must have the attributes ``control`` (``"pose"``), ``arm`` (its
-    :class:`~coachgan_envs.arm.ArmSpec`) and ``condition_space`` (a ``Box`` bounding the
-    condition), and a flat ``Box`` observation holding the condition: at the entries
-    ``condition_slice = (start, stop)`` when the env has that attribute (PlanarReacher: its
-    target), else in its last entries (Tennis2D). A student learns for one arm: ``set_env`` and
+    The env follows the arm-env protocol (:mod:`coachgan_sb3.coachgan.protocol`): ``arm``
+    (its :class:`~coachgan_envs.arm.ArmSpec`), ``control="pose"``, ``condition_space`` (a
+    ``Box`` bounding the condition) and ``condition_slice`` (where the condition sits in its
+    flat ``Box`` observation). A student learns for one arm: ``set_env`` and
     ``load(path, env=...)`` refuse an env whose arm or condition space differs from its own.
 
     The teacher, the ISV map and the env are held against each other at construction (and
@@ -172,22 +170,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         env = BaseAlgorithm._wrap_env(env, verbose, monitor_wrapper)
         if env.num_envs != 1:
             raise ValueError(f"the student takes one env, got a VecEnv of {env.num_envs}")
-        missing = [name for name in ENV_ATTRIBUTES if not env.has_attr(name)]
-        if missing:
-            raise ValueError(
-                "CoachGANStudent needs a pose-control arm env, with the attributes control "
-                "('pose'), arm (an ArmSpec) and condition_space (a Box), such as "
-                "gym.make('Tennis2D-v0', control='pose') or gym.make('PlanarReacher-v0', "
-                f"control='pose'); this env has no {', '.join(missing)}"
-            )
-        control, arm, condition_space = (env.get_attr(name)[0] for name in ENV_ATTRIBUTES)
-        if control != "pose":
-            raise ValueError(f"the student's env must use control='pose', got {control!r}")
-        if not (isinstance(arm, ArmSpec) and isinstance(condition_space, spaces.Box)):
-            raise ValueError(
-                "the student's env must have an ArmSpec arm and a Box condition_space, got "
-                f"{type(arm).__name__} and {condition_space!r}"
-            )
+        arm = arm_env_description(env).arm
         if env.action_space.shape != (arm.n_joints,):
             raise ValueError(
                 f"the env's action space {env.action_space} does not match its "
@@ -198,28 +181,31 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     @staticmethod
     def _describe_env(env: VecEnv) -> dict[str, Any]:
         """What the student takes from its (checked) env: the arm's geometry, the condition's
-        bounds and its place in the observation."""
-        (arm,) = env.get_attr("arm")
-        (condition_space,) = env.get_attr("condition_space")
-        # Envs without the attribute (Tennis2D) keep their condition last.
-        (location,) = env.get_attr("condition_slice") if env.has_attr("condition_slice") else [None]
+        bounds and its place in the observation (the arm-env protocol)."""
+        description = arm_env_description(env)
         return {
-            "arm_config": arm.to_dict(),
-            "condition_low": condition_space.low.tolist(),
-            "condition_high": condition_space.high.tolist(),
-            "condition_slice": None if location is None else [int(v) for v in location],
+            "arm_config": description.arm.to_dict(),
+            "condition_low": description.condition_space.low.tolist(),
+            "condition_high": description.condition_space.high.tolist(),
+            "condition_slice": list(description.condition_slice),
         }
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set the env the conditions are drawn from; the next ``learn`` draws its pool again.
 
-        :param env: an env of the student's arm and condition space (a student learns for one
-            arm), with the spaces it was built with
-        :param force_reset: see SB3's ``BaseAlgorithm.set_env``
+        Args:
+            env: an env of the student's arm and condition space (a student learns for one
+                arm), with the spaces it was built with.
+            force_reset: see SB3's ``BaseAlgorithm.set_env``.
         """
         env = self._wrap_env(env, self.verbose)
         for name, value in self._describe_env(env).items():
-            own = getattr(self, name)
+            # The policy resolves the slice (files saved before every arm env had one say None)
+            own = (
+                list(self.policy.condition_slice)
+                if name == "condition_slice"
+                else getattr(self, name)
+            )
             if value == own:
                 continue
             if name == "arm_config":

@@ -390,6 +390,11 @@ class ConditionalWGANGP(nn.Module):
         }
 
 
+def bat_positions(dataset: ISVDataset) -> tuple[np.ndarray, np.ndarray]:
+    """Tennis2D's teacher data: the launch conditions and the bat positions at contact."""
+    return dataset.condition, dataset.bat_position
+
+
 class TeacherTrainingCallback(BaseCallback):
     """Train a teacher on the ISV rows an expert produces while it learns.
 
@@ -397,8 +402,8 @@ class TeacherTrainingCallback(BaseCallback):
     :class:`~coachgan_envs.wrappers.ISVRecorder`. Every ``train_freq`` calls the callback
     gathers the episodes recorded since its last visit, keeps the successful ones (or the
     intercepted ones) and, once it has ``min_rows`` of them, trains the teacher for
-    ``gradient_steps`` generator steps on all rows gathered so far. It trains once more when
-    learning ends, so the expert's run finishes with its teacher ready.
+    ``gradient_steps`` generator steps on the ``isv(rows)`` of all rows gathered so far. It
+    trains once more when learning ends, so the expert's run finishes with its teacher ready.
 
     Args:
         teacher: the :class:`ConditionalWGANGP` to train.
@@ -406,6 +411,8 @@ class TeacherTrainingCallback(BaseCallback):
         gradient_steps: teacher generator steps per training, >= 1.
         min_rows: rows needed before the first training, >= 1.
         keep: ``"success"`` (intercepted and returned to the wall) or ``"intercepted"``.
+        isv: the teacher's data from a dataset of rows, ``(conditions, isv)``; by default
+            :func:`bat_positions`. Pass another to teach, say, rebound velocities.
         recent: train on at most this many (>= 1) of the newest rows (``None``: all). The expert
             improves while it learns; its early episodes show a worse player.
         verbose: 0 silent, 1 a line per training.
@@ -419,6 +426,7 @@ class TeacherTrainingCallback(BaseCallback):
         min_rows: int = 256,
         keep: str = "success",
         recent: int | None = None,
+        isv: Callable[[ISVDataset], tuple[np.ndarray, np.ndarray]] = bat_positions,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -432,6 +440,9 @@ class TeacherTrainingCallback(BaseCallback):
             check_int(name, value)
         if recent is not None:
             check_int("recent", recent)
+        if not callable(isv):
+            raise ValueError(f"isv must be a function dataset -> (conditions, isv), got {isv!r}")
+        self.isv = isv
         self.teacher, self.train_freq, self.gradient_steps = teacher, train_freq, gradient_steps
         self.min_rows, self.keep, self.recent = min_rows, keep, recent
         self.dataset: ISVDataset | None = None
@@ -467,7 +478,7 @@ class TeacherTrainingCallback(BaseCallback):
         if self.recent is not None:
             data = data[len(data) - min(len(data), self.recent) :]
         self.teacher.train()
-        self.teacher.fit(data.condition, data.bat_position, n_steps=self.gradient_steps)
+        self.teacher.fit(*self.isv(data), n_steps=self.gradient_steps)
         self.teacher.eval()
         self.n_trainings += 1
         history = self.teacher.history
