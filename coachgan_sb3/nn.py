@@ -1,5 +1,5 @@
 """Torch building blocks written once for both algorithms: MLPs, standardisation, the WGAN-GP
-gradient penalty and gradient freezing."""
+gradient penalty and critic step, and gradient freezing."""
 
 from __future__ import annotations
 
@@ -48,6 +48,27 @@ def gradient_penalty(critic: nn.Module, real: torch.Tensor, fake: torch.Tensor) 
     mixed = (alpha * real + (1 - alpha) * fake).requires_grad_(True)
     (grads,) = torch.autograd.grad(critic(mixed).sum(), mixed, create_graph=True)
     return ((grads.norm(2, dim=1) - 1) ** 2).mean()
+
+
+def wgan_critic_step(
+    critic: nn.Module,
+    optimizer: torch.optim.Optimizer,
+    real: torch.Tensor,
+    fake: torch.Tensor,
+    penalty_weight: float,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """One WGAN-GP update of ``critic``: ascend critic(real) - critic(fake), the Wasserstein
+    estimate, less ``penalty_weight`` times :func:`gradient_penalty`.
+
+    Returns:
+        The loss and the Wasserstein estimate, detached.
+    """
+    wasserstein = critic(real).mean() - critic(fake).mean()
+    loss = -wasserstein + penalty_weight * gradient_penalty(critic, real, fake)
+    optimizer.zero_grad()
+    loss.backward()
+    optimizer.step()
+    return loss.detach(), wasserstein.detach()
 
 
 @contextmanager

@@ -4,13 +4,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from stable_baselines3.common.callbacks import EveryNTimesteps
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from coachgan_sb3.coachgan import CoachGANStudent
-from coachgan_sb3.mbddpg import DemoDiscriminatorCallback, ModelBasedDDPG
+from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 TINY = dict(net_arch=[32, 32], model_net_arch=[32, 32])
 FAST = dict(learning_starts=100, batch_size=32, model_warmup_steps=20, policy_kwargs=TINY)
@@ -235,6 +234,7 @@ def test_same_seed_same_weights():
         ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),
+        ({"demo_train_freq": 0}, "demo_train_freq must be an integer >= 1"),
         ({"demonstrations": np.zeros((10, 4))}, r"demonstrations.*\(n, 3\).*\(10, 4\)"),
         ({"demonstrations": np.zeros(3)}, r"demonstrations.*\(n, 3\)"),
         (
@@ -269,10 +269,6 @@ def test_schedules_and_sb3_argument_forms_are_accepted():
 def test_bad_arguments():
     with pytest.raises(ValueError, match=r"action space.*Discrete"):
         make_model("CartPole-v1")
-    with pytest.raises(ValueError, match="DemoDiscriminatorCallback needs"):
-        make_model().learn(10, callback=DemoDiscriminatorCallback())
-    with pytest.raises(ValueError, match="train_freq"):
-        DemoDiscriminatorCallback(train_freq=0)
 
 
 def test_demonstrations_from_npz(tmp_path):
@@ -291,7 +287,7 @@ def test_demo_reward_changes_the_rewards(demo_reward):
     expert = np.tile(np.array([[1.0, 0.0, 0.0]], dtype=np.float32), (50, 1))
     model = make_model(demonstrations=expert, demo_reward=demo_reward)
     before = params(model.demo_discriminator)
-    model.learn(150)  # learn() adds a DemoDiscriminatorCallback
+    model.learn(150)
     assert not same(before, params(model.demo_discriminator))
     assert np.isfinite(model.logger.name_to_value["train/demo_discriminator_loss"])
 
@@ -308,19 +304,22 @@ def test_demo_reward_changes_the_rewards(demo_reward):
     assert ("train/reward_model_loss" in model.logger.name_to_value) == (demo_reward == "add")
 
 
-@pytest.mark.parametrize(
-    "callback",
-    [
-        [DemoDiscriminatorCallback(start_step=10_000)],
-        EveryNTimesteps(10_000, DemoDiscriminatorCallback()),
-    ],
-)
-def test_demo_callback_controls_discriminator_training(callback):
-    model = make_model(demonstrations=np.zeros((10, 3), dtype=np.float32))
-    before = params(model.demo_discriminator)
-    # A user's callback replaces the default one: here it never trains L
-    model.learn(150, callback=callback)
-    assert same(before, params(model.demo_discriminator))
+def optimizer_steps(module: th.nn.Module) -> int:
+    """How many steps ``module.optimizer`` (Adam) has taken."""
+    return int(next(iter(module.optimizer.state.values()))["step"])
+
+
+@pytest.mark.parametrize("demo_train_freq", [1, 3])
+def test_demo_discriminator_trains_in_train_on_its_own_frequency(demo_train_freq):
+    model = make_model(
+        demonstrations=np.zeros((10, 3), dtype=np.float32), demo_train_freq=demo_train_freq
+    )
+    model.learn(150)  # no callback: train() updates L
+    assert model._n_updates == 50  # one gradient step per env step after learning_starts=100
+    # L is warmed up with the models (20 updates), then updated every demo_train_freq steps
+    assert optimizer_steps(model.demo_discriminator) == 20 + 50 // demo_train_freq
+    assert optimizer_steps(model.dynamics) == 20 + 50
+    assert np.isfinite(model.logger.name_to_value["train/demo_wasserstein"])
 
 
 def test_timeouts_are_not_terminations():

@@ -7,7 +7,6 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
@@ -25,7 +24,6 @@ from torch.nn import functional as F
 
 from coachgan_envs.checks import check_int, check_number
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
-from coachgan_sb3.mbddpg.callbacks import DemoDiscriminatorCallback
 from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
     MlpPolicy,
@@ -33,7 +31,7 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
-from coachgan_sb3.nn import frozen, gradient_penalty
+from coachgan_sb3.nn import frozen, wgan_critic_step
 from coachgan_sb3.serialization import CheckedLoad
 
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
@@ -71,18 +69,6 @@ def load_demonstrations(
     return demos
 
 
-def _contains(callback: MaybeCallback, cls: type[BaseCallback]) -> bool:
-    """Whether ``callback`` is, or holds (in a list, a ``CallbackList`` or as an
-    ``EventCallback``'s child, e.g. in ``EveryNTimesteps``), a ``cls``."""
-    if isinstance(callback, cls):
-        return True
-    if isinstance(callback, list):
-        children = callback
-    else:
-        children = [*getattr(callback, "callbacks", []), getattr(callback, "callback", None)]
-    return any(_contains(child, cls) for child in children if child is not None)
-
-
 class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     """
     Model-based DDPG: an actor-critic whose actor learns through a learned, differentiable
@@ -101,6 +87,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
       generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
       r: MSE on the environment's rewards. (Every ``model_train_freq`` gradient steps.)
+    - L, with demonstrations: one WGAN-GP step, expert states against the batch's next states.
+      (Every ``demo_train_freq`` gradient steps.)
     - Critic: V(s) regressed on r + gamma * (1 - done) * V_target(s') on real transitions (so it
       values states under the replayed behaviour; the actor improves on it one model step
       ahead). ``done`` excludes time-limit truncations, as in SB3
@@ -122,8 +110,6 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     expert states above the agent's (a Lipschitz critic keeps the reward on the scale of a state
     change), and the reward becomes L(s') - L(s), in place of the environment's
     (``demo_reward="replace"``) or added to it (``"add"``); the actor then uses L(G(s, a)) - L(s).
-    L is trained by :class:`DemoDiscriminatorCallback`; ``learn`` adds one with default settings
-    when it is not given one.
 
     :param policy: The policy model to use (only ``"MlpPolicy"``: observations must be a flat Box)
     :param env: The environment to learn from (if registered in Gym, can be str), with a
@@ -155,9 +141,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     :param model_learning_rate: learning rate (constant, finite, > 0) of G, r, D_m and L
     :param model_train_freq: Update G, r and D_m every ``model_train_freq`` gradient steps (an
         int >= 1)
-    :param model_warmup_steps: Number of model (G, r, D_m) updates made, on the transitions
-        collected during ``learning_starts``, before the first critic and actor update, so that
-        the actor does not start by following the gradient of an untrained model (an int >= 0)
+    :param model_warmup_steps: Number of model updates (G, r, D_m and, with demonstrations, L)
+        made, on the transitions collected during ``learning_starts``, before the first critic
+        and actor update, so that neither starts by following an untrained model (an int >= 0)
     :param adversarial_weight: Weight (finite, >= 0) of the WGAN generator loss in G's loss;
         ``0`` turns the adversarial stream off (no D_m is built or trained)
     :param policy_correction: Correct the critic's target from the replayed action a to the
@@ -174,6 +160,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         optionally ``next_observations``, also used as expert states). ``None``: env reward only
     :param demo_reward: How the demonstration reward L(s') - L(s) is used: ``"replace"`` the
         environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``)
+    :param demo_train_freq: Update L every ``demo_train_freq`` gradient steps (an int >= 1;
+        ignored without ``demonstrations``)
     :param stats_window_size: Window size for the rollout logging, specifying the number of
         episodes to average the reported success rate, mean episode length, and mean reward over
         (an int >= 1)
@@ -224,6 +212,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         gradient_penalty_weight: float = 10.0,
         demonstrations: np.ndarray | str | pathlib.Path | None = None,
         demo_reward: str = "replace",
+        demo_train_freq: int = 1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -241,6 +230,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             ("model_train_freq", model_train_freq, 1),
             ("model_warmup_steps", model_warmup_steps, 0),
             ("transition_critic_steps", transition_critic_steps, 1),
+            ("demo_train_freq", demo_train_freq, 1),
         ):
             check_int(name, value, minimum)
         frequency, unit = (
@@ -305,6 +295,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
+        self.demo_train_freq = demo_train_freq
         self.demonstrations = (
             None
             if demonstrations is None
@@ -372,14 +363,21 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self._sync_normalization()
 
         losses: dict[str, list[float]] = defaultdict(list)
+        # The models first fit the transitions collected during learning_starts
         while self._n_model_updates < self.model_warmup_steps:
-            self._train_model(self._sample(batch_size), losses)
+            replay_data = self._sample(batch_size)
+            self._train_model(replay_data, losses)
+            if self.demo_discriminator is not None:
+                self._train_demo_discriminator(replay_data, losses)
 
         for _ in range(gradient_steps):
             self._n_updates += 1
             replay_data = self._sample(batch_size)
+            # The models, each on its own frequency
             if self._n_updates % self.model_train_freq == 0:
                 self._train_model(replay_data, losses)
+            if self.demo_discriminator is not None and self._n_updates % self.demo_train_freq == 0:
+                self._train_demo_discriminator(replay_data, losses)
             # The critic's update leaves the actor as it is: one forward serves both updates
             actions = self.actor(replay_data.observations)
 
@@ -439,12 +437,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 fake = th.cat([inputs, self.dynamics(obs, actions)], dim=1)
             real = th.cat([inputs, target], dim=1)
             for _ in range(self.transition_critic_steps):
-                wasserstein = critic(real).mean() - critic(fake).mean()
-                penalty = gradient_penalty(critic, real, fake)
-                critic_loss = -wasserstein + self.gradient_penalty_weight * penalty
-                critic.optimizer.zero_grad()
-                critic_loss.backward()
-                critic.optimizer.step()
+                critic_loss, wasserstein = wgan_critic_step(
+                    critic, critic.optimizer, real, fake, self.gradient_penalty_weight
+                )
             losses["transition_critic_loss"].append(critic_loss.item())
             losses["transition_wasserstein"].append(wasserstein.item())
 
@@ -502,34 +497,23 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             normalize(obs)
         )
 
-    def train_demo_discriminator(self, gradient_steps: int, batch_size: int | None = None) -> None:
-        """WGAN-GP updates of L(s): expert states (real) against replay-buffer states (fake).
-
-        Called by :class:`DemoDiscriminatorCallback`.
-        """
-        if self.demo_discriminator is None:
-            raise ValueError("train_demo_discriminator needs a model built with demonstrations=")
-        assert self.demonstrations is not None and self.replay_buffer is not None
-        batch_size = self.batch_size if batch_size is None else batch_size
-        self._sync_normalization()
+    def _train_demo_discriminator(
+        self, replay_data: ReplayBufferSamples, losses: dict[str, list[float]]
+    ) -> None:
+        """One WGAN-GP update of L(s): expert states (real) against ``replay_data``'s next
+        states (fake)."""
+        assert self.demo_discriminator is not None and self.demonstrations is not None
         disc = self.demo_discriminator
-        losses, distances = [], []
-        for _ in range(gradient_steps):
-            idx = th.randint(len(self.demonstrations), (batch_size,)).numpy()
-            expert_obs = th.as_tensor(self.demonstrations[idx], device=self.device)
-            expert = self.dynamics.normalize_obs(expert_obs)
-            agent = self.dynamics.normalize_obs(self._sample(batch_size).next_observations)
-            wasserstein = disc(expert).mean() - disc(agent).mean()
-            loss = -wasserstein + self.gradient_penalty_weight * gradient_penalty(
-                disc, expert, agent
-            )
-            disc.optimizer.zero_grad()
-            loss.backward()
-            disc.optimizer.step()
-            losses.append(loss.item())
-            distances.append(wasserstein.item())
-        self.logger.record("train/demo_discriminator_loss", np.mean(losses))
-        self.logger.record("train/demo_wasserstein", np.mean(distances))
+        idx = th.randint(len(self.demonstrations), (len(replay_data.observations),)).numpy()
+        expert = self.dynamics.normalize_obs(
+            th.as_tensor(self.demonstrations[idx], device=self.device)
+        )
+        agent = self.dynamics.normalize_obs(replay_data.next_observations)
+        loss, wasserstein = wgan_critic_step(
+            disc, disc.optimizer, expert, agent, self.gradient_penalty_weight
+        )
+        losses["demo_discriminator_loss"].append(loss.item())
+        losses["demo_wasserstein"].append(wasserstein.item())
 
     def _sample(self, batch_size: int) -> ReplayBufferSamples:
         data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
@@ -617,19 +601,6 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         progress_bar: bool = False,
     ) -> SelfModelBasedDDPG:
         check_env_to_learn(self)
-        # Never leave L untrained when its scores are the reward
-        if self.demo_discriminator is not None and not _contains(
-            callback, DemoDiscriminatorCallback
-        ):
-            demo_callback = DemoDiscriminatorCallback()
-            if callback is None:
-                callback = demo_callback
-            else:
-                callback = (
-                    [*callback, demo_callback]
-                    if isinstance(callback, list)
-                    else [callback, demo_callback]
-                )
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
