@@ -29,7 +29,7 @@ def make_model(env="Pendulum-v1", **kwargs) -> ModelBasedDDPG:
 
 
 def params(module: th.nn.Module) -> dict[str, th.Tensor]:
-    """A copy of the trainable parameters (not the buffers, e.g. G's normalisation)."""
+    """A copy of the trainable parameters (not the buffers, e.g. the normaliser's)."""
     return {k: v.detach().clone() for k, v in module.named_parameters()}
 
 
@@ -79,23 +79,59 @@ def test_environment_model_fits_dynamics():
 
 
 def test_normalisation_follows_replay_buffer():
-    model = make_model(learning_starts=200)  # no gradient step needed
-    model.learn(200)
+    model = make_model(learning_starts=200)
+    model.learn(201)  # one train() call, once the 201st transition is stored
     buffer = model.replay_buffer
     obs = buffer.observations[: buffer.pos, 0]
     delta = buffer.next_observations[: buffer.pos, 0] - obs
     np.testing.assert_allclose(model._obs_rms.mean, obs.mean(0), atol=1e-4)
     np.testing.assert_allclose(model._delta_rms.var, delta.var(0), rtol=1e-3, atol=1e-6)
-    model._sync_normalization()
-    np.testing.assert_allclose(model.dynamics.delta_std.numpy(), delta.std(0), rtol=1e-3, atol=1e-4)
-    # V and its target read the observation normalised by the same statistics
-    for critic in (model.critic, model.critic_target):
-        np.testing.assert_allclose(critic.obs_mean.numpy(), obs.mean(0), atol=1e-4)
-        np.testing.assert_allclose(critic.obs_std.numpy(), obs.std(0), rtol=1e-3, atol=1e-4)
+    # train() set the normaliser (read by G, r, D_m, L, V and V_target) from these statistics
+    normalizer = model.normalizer
+    np.testing.assert_allclose(normalizer.obs.mean.numpy(), obs.mean(0), atol=1e-4)
+    np.testing.assert_allclose(normalizer.obs.std.numpy(), obs.std(0), rtol=1e-3, atol=1e-4)
+    np.testing.assert_allclose(normalizer.delta.mean.numpy(), delta.mean(0), atol=1e-4)
+    np.testing.assert_allclose(normalizer.delta.std.numpy(), delta.std(0), rtol=1e-3, atol=1e-4)
     x = th.as_tensor(obs[:8])
     with th.no_grad():
         expected = model.critic.v_net((x - x.new_tensor(obs.mean(0))) / x.new_tensor(obs.std(0)))
         np.testing.assert_allclose(model.critic(x).numpy(), expected.numpy(), rtol=1e-3, atol=1e-4)
+
+
+def test_one_normalizer_is_read_by_every_model_network(tmp_path):
+    model = make_model(demonstrations=np.zeros((10, 3), dtype=np.float32))
+    model.learn(150)
+    normalizer = model.normalizer
+    for holder in (model.policy, model.critic, model.critic_target, model.dynamics):
+        assert holder.normalizer is normalizer
+    # Buffers only: polyak_update (over parameters) never averages it into V_target
+    assert not list(normalizer.parameters())
+
+    data = model.replay_buffer.sample(16)
+    obs, actions, next_obs = data.observations, data.actions, data.next_observations
+
+    def outputs() -> dict[str, th.Tensor]:
+        with th.no_grad():
+            return {
+                "G": model.dynamics(obs, actions),
+                "r": model.reward_model(model.dynamics.inputs(obs, actions)),
+                "V": model.critic(obs),
+                "V_target": model.critic_target(obs),
+                "L": model.training_rewards(obs, next_obs, data.rewards),
+            }
+
+    before = outputs()
+    normalizer.obs.mean += 0.5
+    after = outputs()
+    for name in before:
+        assert not th.allclose(before[name], after[name]), f"{name} ignores the normaliser"
+
+    model.save(tmp_path / "model.zip")
+    loaded = ModelBasedDDPG.load(tmp_path / "model.zip")
+    for holder in (loaded.policy, loaded.critic, loaded.critic_target, loaded.dynamics):
+        assert holder.normalizer is loaded.normalizer
+    for name, buffer in normalizer.state_dict().items():
+        th.testing.assert_close(loaded.normalizer.state_dict()[name], buffer, rtol=0, atol=0)
 
 
 def test_actor_step_leaves_the_model_unchanged():
@@ -197,7 +233,7 @@ def test_same_seed_same_weights():
         model.learn(150)
         return {k: v.clone() for k, v in model.policy.state_dict().items()}
 
-    first = trained(0)  # every parameter and buffer (G's normalisation too)
+    first = trained(0)  # every parameter and buffer (the normaliser's too)
     assert same(first, trained(0))
     assert not same(first, trained(1))
 
@@ -295,7 +331,7 @@ def test_demo_reward_changes_the_rewards(demo_reward):
     obs, next_obs, env_rewards = data.observations, data.next_observations, data.rewards
     with th.no_grad():
         rewards = model.training_rewards(obs, next_obs, env_rewards)
-        disc, norm = model.demo_discriminator, model.dynamics.normalize_obs
+        disc, norm = model.demo_discriminator, model.normalizer.obs
         demo = disc(norm(next_obs)) - disc(norm(obs))
     expected = demo if demo_reward == "replace" else env_rewards + demo
     th.testing.assert_close(rewards, expected)

@@ -28,6 +28,7 @@ from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
     MlpPolicy,
     ModelBasedDDPGPolicy,
+    ReplayNormalizer,
     ScoreNetwork,
     ValueCritic,
 )
@@ -80,9 +81,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     generator G(s, a) predicting the change of state; a reward model r(s, a); a WGAN-GP
     transition critic D_m(s, a, s') (the adversarial model stream); and, with demonstrations, an
     expert-state critic L(s). All but the actor read observations, and G predicts changes of
-    state, normalised by the replay buffer's running statistics (on Reacher-v5 the spreads of
-    the coordinates differ by about 8x, and V on raw observations needs about twice the env
-    steps to reach the benchmark's threshold). One gradient step:
+    state, normalised by the replay buffer's running statistics, one module (``normalizer``)
+    set once per ``train`` call (on Reacher-v5 the spreads of the coordinates differ by about
+    8x, and V on raw observations needs about twice the env steps to reach the benchmark's
+    threshold). One gradient step:
 
     - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
       generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
@@ -186,6 +188,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     reward_model: ScoreNetwork
     transition_critic: ScoreNetwork | None
     demo_discriminator: ScoreNetwork | None
+    normalizer: ReplayNormalizer
 
     def __init__(
         self,
@@ -350,6 +353,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.reward_model = self.policy.reward_model
         self.transition_critic = self.policy.transition_critic
         self.demo_discriminator = self.policy.demo_discriminator
+        self.normalizer = self.policy.normalizer
 
     @property
     def _uses_reward_model(self) -> bool:
@@ -360,7 +364,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         # Update learning rate according to lr schedule
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
-        self._sync_normalization()
+        # Every network but the actor reads these statistics: set once per call
+        assert self._obs_rms is not None and self._delta_rms is not None
+        self.normalizer.set_statistics(self._obs_rms, self._delta_rms)
 
         losses: dict[str, list[float]] = defaultdict(list)
         # The models first fit the transitions collected during learning_starts
@@ -422,7 +428,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self._n_model_updates += 1
         obs, actions = replay_data.observations, replay_data.actions
         inputs = self.dynamics.inputs(obs, actions)
-        target = self.dynamics.normalize_delta(replay_data.next_observations - obs)
+        target = self.normalizer.delta(replay_data.next_observations - obs)
 
         if self._uses_reward_model:
             reward_loss = F.mse_loss(self.reward_model(inputs), replay_data.rewards)
@@ -492,7 +498,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     def _demo_rewards(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         assert self.demo_discriminator is not None
-        normalize = self.dynamics.normalize_obs
+        normalize = self.normalizer.obs
         return self.demo_discriminator(normalize(next_obs)) - self.demo_discriminator(
             normalize(obs)
         )
@@ -505,10 +511,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         assert self.demo_discriminator is not None and self.demonstrations is not None
         disc = self.demo_discriminator
         idx = th.randint(len(self.demonstrations), (len(replay_data.observations),)).numpy()
-        expert = self.dynamics.normalize_obs(
-            th.as_tensor(self.demonstrations[idx], device=self.device)
-        )
-        agent = self.dynamics.normalize_obs(replay_data.next_observations)
+        expert = self.normalizer.obs(th.as_tensor(self.demonstrations[idx], device=self.device))
+        agent = self.normalizer.obs(replay_data.next_observations)
         loss, wasserstein = wgan_critic_step(
             disc, disc.optimizer, expert, agent, self.gradient_penalty_weight
         )
@@ -521,22 +525,6 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         return data._replace(
             observations=data.observations.float(), next_observations=data.next_observations.float()
         )
-
-    def _sync_normalization(self) -> None:
-        """Copy the replay buffer's running statistics into G's and V's normalisation buffers."""
-        assert self._obs_rms is not None and self._delta_rms is not None
-
-        def tensor(x: np.ndarray) -> th.Tensor:
-            return th.as_tensor(x, dtype=th.float32, device=self.device)
-
-        obs_mean, obs_std = tensor(self._obs_rms.mean), tensor(np.sqrt(self._obs_rms.var + 1e-8))
-        delta_mean, delta_std = (
-            tensor(self._delta_rms.mean),
-            tensor(np.sqrt(self._delta_rms.var + 1e-8)),
-        )
-        self.dynamics.set_normalization(obs_mean, obs_std, delta_mean, delta_std)
-        self.critic.set_normalization(obs_mean, obs_std)
-        self.critic_target.set_normalization(obs_mean, obs_std)
 
     def _update_normalization(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
         assert self._obs_rms is not None and self._delta_rms is not None
@@ -571,7 +559,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         path: str | pathlib.Path | io.BufferedIOBase,
         truncate_last_traj: bool = True,
     ) -> None:
-        """Load a replay buffer from a pickle file, and G's normalisation statistics from it.
+        """Load a replay buffer from a pickle file, and the normalisation statistics from it.
 
         :param path: Path to the pickled replay buffer.
         :param truncate_last_traj: Only used with ``HerReplayBuffer`` (see SB3's
@@ -620,6 +608,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             "reward_model",
             "transition_critic",
             "demo_discriminator",
+            "normalizer",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

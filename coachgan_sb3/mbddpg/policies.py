@@ -10,15 +10,20 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
 - ``transition_critic`` D_m(s, a, s'), the WGAN-GP critic of the adversarial model stream
   (``None`` when that stream is off);
 - ``demo_discriminator`` L(s), the expert-vs-agent state critic of the demonstration reward
-  (``None`` without demonstrations).
+  (``None`` without demonstrations);
+- ``normalizer``, the replay buffer's statistics that every network but the actor reads. It is
+  one module held by ``critic``, ``critic_target`` and ``dynamics`` as well, so its buffers
+  appear under each of their keys in the state dict, all of them one tensor.
 """
 
 from typing import Any
 
+import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.torch_layers import (
     BaseFeaturesExtractor,
     FlattenExtractor,
@@ -29,21 +34,45 @@ from stable_baselines3.td3.policies import Actor
 from torch import nn
 
 from coachgan_envs.checks import check_ints
+from coachgan_sb3.nn import Standardizer
 
 # WGAN-GP critics are usually trained with a low first-moment decay (Gulrajani et al. 2017).
 CRITIC_ADAM_BETAS = (0.5, 0.9)
 
 
+class ReplayNormalizer(nn.Module):
+    """
+    The replay buffer's running statistics, as buffers saved with the weights: ``obs``
+    standardises observations (what G, r, D_m, L, V and V_target read), ``delta`` changes of
+    state (what G predicts and D_m judges). Identity until the algorithm sets them.
+
+    :param obs_dim: Size of the (flat) observation
+    """
+
+    def __init__(self, obs_dim: int) -> None:
+        super().__init__()
+        self.obs = Standardizer(obs_dim)
+        self.delta = Standardizer(obs_dim)
+
+    @th.no_grad()
+    def set_statistics(self, obs_rms: RunningMeanStd, delta_rms: RunningMeanStd) -> None:
+        """Take the running statistics of the observations and of their changes."""
+        for standardizer, rms in ((self.obs, obs_rms), (self.delta, delta_rms)):
+            standardizer.mean.copy_(th.as_tensor(rms.mean))
+            standardizer.std.copy_(th.as_tensor(np.sqrt(rms.var + 1e-8)))
+
+
 class ValueCritic(BaseModel):
     """
-    State-value network V(s) of the normalised observation (the statistics are buffers, like
-    :class:`EnvironmentModel`'s, identity until the algorithm sets them).
+    State-value network V(s) of the normalised observation.
 
     :param observation_space: Observation space
     :param action_space: Action space (unused by the network, kept for SB3's ``BaseModel``)
     :param net_arch: Hidden layer sizes
     :param features_extractor: Network to extract features (a ``nn.Flatten()`` for vectors)
     :param features_dim: Number of features
+    :param normalizer: The statistics the observation is standardised with (shared, not owned:
+        V_target reads the same module as V, and it is not polyak-averaged)
     :param activation_fn: Activation function
     :param normalize_images: Whether to divide image observations by 255
     """
@@ -55,6 +84,7 @@ class ValueCritic(BaseModel):
         net_arch: list[int],
         features_extractor: BaseFeaturesExtractor,
         features_dim: int,
+        normalizer: ReplayNormalizer,
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
     ):
@@ -64,18 +94,11 @@ class ValueCritic(BaseModel):
             features_extractor=features_extractor,
             normalize_images=normalize_images,
         )
+        self.normalizer = normalizer
         self.v_net = nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
-        # Set by the algorithm from the replay buffer's data, saved with the weights
-        shape = observation_space.shape
-        self.register_buffer("obs_mean", th.zeros(shape))
-        self.register_buffer("obs_std", th.ones(shape))
-
-    def set_normalization(self, obs_mean: th.Tensor, obs_std: th.Tensor) -> None:
-        self.obs_mean.copy_(obs_mean)
-        self.obs_std.copy_(obs_std)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
-        normalized = (obs - self.obs_mean) / self.obs_std
+        normalized = self.normalizer.obs(obs)
         return self.v_net(self.extract_features(normalized, self.features_extractor))
 
 
@@ -84,53 +107,32 @@ class EnvironmentModel(nn.Module):
     Environment generator G(s, a): predicts the next observation as ``s + delta``.
 
     The network sees the normalised observation and the (already [-1, 1]) action and outputs the
-    normalised change of state; the normalisation statistics are buffers, set by the algorithm
-    from the replay buffer's data, so they are saved with the weights.
+    normalised change of state.
 
     :param obs_dim: Size of the (flat) observation
     :param action_dim: Size of the action
     :param net_arch: Hidden layer sizes
+    :param normalizer: The statistics of observations and changes of state (shared)
     :param activation_fn: Activation function
     """
-
-    obs_mean: th.Tensor
-    obs_std: th.Tensor
-    delta_mean: th.Tensor
-    delta_std: th.Tensor
 
     def __init__(
         self,
         obs_dim: int,
         action_dim: int,
         net_arch: list[int],
+        normalizer: ReplayNormalizer,
         activation_fn: type[nn.Module] = nn.ReLU,
     ):
         super().__init__()
+        self.normalizer = normalizer
         self.net = nn.Sequential(
             *create_mlp(obs_dim + action_dim, obs_dim, net_arch, activation_fn)
         )
-        self.register_buffer("obs_mean", th.zeros(obs_dim))
-        self.register_buffer("obs_std", th.ones(obs_dim))
-        self.register_buffer("delta_mean", th.zeros(obs_dim))
-        self.register_buffer("delta_std", th.ones(obs_dim))
-
-    def set_normalization(
-        self, obs_mean: th.Tensor, obs_std: th.Tensor, delta_mean: th.Tensor, delta_std: th.Tensor
-    ) -> None:
-        self.obs_mean.copy_(obs_mean)
-        self.obs_std.copy_(obs_std)
-        self.delta_mean.copy_(delta_mean)
-        self.delta_std.copy_(delta_std)
-
-    def normalize_obs(self, obs: th.Tensor) -> th.Tensor:
-        return (obs - self.obs_mean) / self.obs_std
-
-    def normalize_delta(self, delta: th.Tensor) -> th.Tensor:
-        return (delta - self.delta_mean) / self.delta_std
 
     def inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """(normalised s, a): what G, the reward model and D_m read."""
-        return th.cat([self.normalize_obs(obs), actions], dim=1)
+        return th.cat([self.normalizer.obs(obs), actions], dim=1)
 
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """The normalised predicted change of state."""
@@ -138,7 +140,7 @@ class EnvironmentModel(nn.Module):
 
     def predict_next_obs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """The predicted next observation, differentiable in ``obs`` and ``actions``."""
-        return obs + self.delta_mean + self.delta_std * self(obs, actions)
+        return obs + self.normalizer.delta.inverse(self(obs, actions))
 
 
 class ScoreNetwork(nn.Module):
@@ -192,6 +194,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
     reward_model: ScoreNetwork
     transition_critic: ScoreNetwork | None
     demo_discriminator: ScoreNetwork | None
+    normalizer: ReplayNormalizer
 
     def __init__(
         self,
@@ -250,6 +253,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
     def _build(self, lr_schedule: Schedule) -> None:
         obs_dim = get_flattened_obs_dim(self.observation_space)
         action_dim = get_action_dim(self.action_space)
+        self.normalizer = ReplayNormalizer(obs_dim)
         common = dict(
             observation_space=self.observation_space,
             action_space=self.action_space,
@@ -257,24 +261,25 @@ class ModelBasedDDPGPolicy(BasePolicy):
             normalize_images=self.normalize_images,
         )
 
-        def make(cls: type[BaseModel], arch: list[int]) -> Any:
+        def make(cls: type[BaseModel], arch: list[int], **kwargs: Any) -> Any:
             extractor = self.make_features_extractor()
             return cls(
                 net_arch=arch,
                 features_extractor=extractor,
                 features_dim=extractor.features_dim,
                 **common,
+                **kwargs,
             ).to(self.device)
 
         self.actor = make(Actor, self.actor_arch)
-        self.critic = make(ValueCritic, self.critic_arch)
-        self.critic_target = make(ValueCritic, self.critic_arch)
+        self.critic = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
+        self.critic_target = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
         self.critic_target.load_state_dict(self.critic.state_dict())
         # The target is only ever polyak-updated, never in train mode
         self.critic_target.set_training_mode(False)
 
         model_arch, act = self.model_net_arch, self.activation_fn
-        self.dynamics = EnvironmentModel(obs_dim, action_dim, model_arch, act)
+        self.dynamics = EnvironmentModel(obs_dim, action_dim, model_arch, self.normalizer, act)
         self.reward_model = ScoreNetwork(obs_dim + action_dim, model_arch, act)
         self.transition_critic = (
             ScoreNetwork(2 * obs_dim + action_dim, model_arch, act)
