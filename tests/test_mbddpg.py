@@ -3,7 +3,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-import torch as th
+import torch
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
@@ -18,23 +18,23 @@ FAST = dict(learning_starts=100, batch_size=32, model_warmup_steps=20, policy_kw
 @pytest.fixture(autouse=True)
 def one_torch_thread():
     # Tiny networks: extra threads only add overhead on a shared machine
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
     yield
-    th.set_num_threads(threads)
+    torch.set_num_threads(threads)
 
 
 def make_model(env="Pendulum-v1", **kwargs) -> ModelBasedDDPG:
     return ModelBasedDDPG("MlpPolicy", env, **{**FAST, "seed": 0, **kwargs})
 
 
-def params(module: th.nn.Module) -> dict[str, th.Tensor]:
+def params(module: torch.nn.Module) -> dict[str, torch.Tensor]:
     """A copy of the trainable parameters (not the buffers, e.g. the normaliser's)."""
     return {k: v.detach().clone() for k, v in module.named_parameters()}
 
 
-def same(a: dict[str, th.Tensor], b: dict[str, th.Tensor]) -> bool:
-    return a.keys() == b.keys() and all(th.equal(a[k], b[k]) for k in a)
+def same(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> bool:
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
 @pytest.mark.parametrize("adversarial_weight", [0.0, 0.1])
@@ -69,10 +69,10 @@ def test_environment_model_fits_dynamics():
     model = make_model(model_warmup_steps=200)
     model.learn(120)
     buffer = model.replay_buffer
-    obs = th.as_tensor(buffer.observations[: buffer.pos, 0])
-    next_obs = th.as_tensor(buffer.next_observations[: buffer.pos, 0])
-    actions = th.as_tensor(buffer.actions[: buffer.pos, 0])
-    with th.no_grad():
+    obs = torch.as_tensor(buffer.observations[: buffer.pos, 0])
+    next_obs = torch.as_tensor(buffer.next_observations[: buffer.pos, 0])
+    actions = torch.as_tensor(buffer.actions[: buffer.pos, 0])
+    with torch.no_grad():
         predicted = model.dynamics.predict_next_obs(obs, actions)
     # Much better than predicting "no change"
     assert ((predicted - next_obs) ** 2).mean() < 0.1 * ((obs - next_obs) ** 2).mean()
@@ -92,8 +92,8 @@ def test_normalisation_follows_replay_buffer():
     np.testing.assert_allclose(normalizer.obs.std.numpy(), obs.std(0), rtol=1e-3, atol=1e-4)
     np.testing.assert_allclose(normalizer.delta.mean.numpy(), delta.mean(0), atol=1e-4)
     np.testing.assert_allclose(normalizer.delta.std.numpy(), delta.std(0), rtol=1e-3, atol=1e-4)
-    x = th.as_tensor(obs[:8])
-    with th.no_grad():
+    x = torch.as_tensor(obs[:8])
+    with torch.no_grad():
         expected = model.critic.v_net((x - x.new_tensor(obs.mean(0))) / x.new_tensor(obs.std(0)))
         np.testing.assert_allclose(model.critic(x).numpy(), expected.numpy(), rtol=1e-3, atol=1e-4)
 
@@ -110,8 +110,8 @@ def test_one_normalizer_is_read_by_every_model_network(tmp_path):
     data = model.replay_buffer.sample(16)
     obs, actions, next_obs = data.observations, data.actions, data.next_observations
 
-    def outputs() -> dict[str, th.Tensor]:
-        with th.no_grad():
+    def outputs() -> dict[str, torch.Tensor]:
+        with torch.no_grad():
             return {
                 "G": model.dynamics(obs, actions),
                 "r": model.reward_model(model.dynamics.inputs(obs, actions)),
@@ -124,14 +124,14 @@ def test_one_normalizer_is_read_by_every_model_network(tmp_path):
     normalizer.obs.mean += 0.5
     after = outputs()
     for name in before:
-        assert not th.allclose(before[name], after[name]), f"{name} ignores the normaliser"
+        assert not torch.allclose(before[name], after[name]), f"{name} ignores the normaliser"
 
     model.save(tmp_path / "model.zip")
     loaded = ModelBasedDDPG.load(tmp_path / "model.zip")
     for holder in (loaded.policy, loaded.critic, loaded.critic_target, loaded.dynamics):
         assert holder.normalizer is loaded.normalizer
     for name, buffer in normalizer.state_dict().items():
-        th.testing.assert_close(loaded.normalizer.state_dict()[name], buffer, rtol=0, atol=0)
+        torch.testing.assert_close(loaded.normalizer.state_dict()[name], buffer, rtol=0, atol=0)
 
 
 def test_actor_step_leaves_the_model_unchanged():
@@ -151,8 +151,8 @@ def test_actor_step_leaves_the_model_unchanged():
 def test_actor_gradient_flows_through_the_model():
     model = make_model()
     model.learn(120)
-    obs = th.as_tensor(model.replay_buffer.observations[:32, 0])
-    actions = th.zeros(32, 1, requires_grad=True)
+    obs = torch.as_tensor(model.replay_buffer.observations[:32, 0])
+    actions = torch.zeros(32, 1, requires_grad=True)
     model.model_return(obs, actions).sum().backward()
     assert actions.grad is not None and actions.grad.abs().sum() > 0
 
@@ -161,19 +161,19 @@ def test_policy_correction_prices_the_actors_action_with_the_model():
     model = make_model(policy_correction=True)
     model.learn(150)
     assert np.isfinite(model.logger.name_to_value["train/policy_correction"])
-    obs = th.as_tensor(model.replay_buffer.observations[:64, 0])
-    replayed = th.as_tensor(model.replay_buffer.actions[:64, 0])
-    with th.no_grad():
+    obs = torch.as_tensor(model.replay_buffer.observations[:64, 0])
+    replayed = torch.as_tensor(model.replay_buffer.actions[:64, 0])
+    with torch.no_grad():
         own = model.actor(obs)
         correction = model.policy_correction_term(obs, own, replayed)
         # Q(s, pi(s)) - Q(s, a), with the model's Q(s, a) = r(s, a) + gamma V_target(G(s, a))
         expected = model.model_return(obs, own, model.critic_target) - model.model_return(
             obs, replayed, model.critic_target
         )
-        th.testing.assert_close(correction, expected)
+        torch.testing.assert_close(correction, expected)
         assert correction.abs().mean() > 0
         # Nothing to correct where the buffer holds the actor's own action
-        assert th.count_nonzero(model.policy_correction_term(obs, own, own)) == 0
+        assert torch.count_nonzero(model.policy_correction_term(obs, own, own)) == 0
     # Without the option the critic's target is the real transition's alone
     plain = make_model()
     plain.learn(150)
@@ -212,7 +212,7 @@ def test_save_load_round_trip(tmp_path):
     for name in ("actor", "critic", "dynamics", "reward_model", "transition_critic"):
         saved = getattr(model, name).optimizer.state_dict()["state"]
         restored = getattr(loaded, name).optimizer.state_dict()["state"]
-        assert all(th.equal(saved[k]["exp_avg"], restored[k]["exp_avg"]) for k in saved), name
+        assert all(torch.equal(saved[k]["exp_avg"], restored[k]["exp_avg"]) for k in saved), name
     observations = np.stack([env.observation_space.sample() for _ in range(8)])
     np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
     np.testing.assert_array_equal(model.demonstrations, loaded.demonstrations)
@@ -227,7 +227,7 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_same_seed_same_weights():
-    def trained(seed: int) -> dict[str, th.Tensor]:
+    def trained(seed: int) -> dict[str, torch.Tensor]:
         noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
         model = make_model(seed=seed, action_noise=noise)
         model.learn(150)
@@ -329,18 +329,18 @@ def test_demo_reward_changes_the_rewards(demo_reward):
 
     data = model.replay_buffer.sample(64)
     obs, next_obs, env_rewards = data.observations, data.next_observations, data.rewards
-    with th.no_grad():
+    with torch.no_grad():
         rewards = model.training_rewards(obs, next_obs, env_rewards)
         disc, norm = model.demo_discriminator, model.normalizer.obs
         demo = disc(norm(next_obs)) - disc(norm(obs))
     expected = demo if demo_reward == "replace" else env_rewards + demo
-    th.testing.assert_close(rewards, expected)
-    assert not th.allclose(rewards, env_rewards)
+    torch.testing.assert_close(rewards, expected)
+    assert not torch.allclose(rewards, env_rewards)
     # In "replace" mode the env reward is not modelled at all
     assert ("train/reward_model_loss" in model.logger.name_to_value) == (demo_reward == "add")
 
 
-def optimizer_steps(module: th.nn.Module) -> int:
+def optimizer_steps(module: torch.nn.Module) -> int:
     """How many steps ``module.optimizer`` (Adam) has taken."""
     return int(next(iter(module.optimizer.state.values()))["step"])
 

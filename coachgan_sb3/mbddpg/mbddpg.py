@@ -4,7 +4,7 @@ from collections import defaultdict
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
-import torch as th
+import torch
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
@@ -71,8 +71,7 @@ def load_demonstrations(
 
 
 class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
-    """
-    Model-based DDPG: an actor-critic whose actor learns through a learned, differentiable
+    """Model-based DDPG: an actor-critic whose actor learns through a learned, differentiable
     environment model (Dargazany, "Model-based actor-critic: GAN (model generator) + DRL
     (actor-critic)", following Huang et al. 2019, "Learning to Paint with Model-based Deep
     Reinforcement Learning", https://arxiv.org/abs/1903.04411).
@@ -113,70 +112,78 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     change), and the reward becomes L(s') - L(s), in place of the environment's
     (``demo_reward="replace"``) or added to it (``"add"``); the actor then uses L(G(s, a)) - L(s).
 
-    :param policy: The policy model to use (only ``"MlpPolicy"``: observations must be a flat Box)
-    :param env: The environment to learn from (if registered in Gym, can be str), with a
-        continuous (Box) action space and a flat (1-D Box) observation space (wrap others in
-        ``gymnasium.wrappers.FlattenObservation``)
-    :param learning_rate: learning rate for the actor's and critic's adam optimizers (finite,
-        > 0), it can be a function of the current progress remaining (from 1 to 0), whose value
-        at 1 is checked
-    :param buffer_size: size of the replay buffer (an int >= 1)
-    :param learning_starts: how many steps of the model to collect transitions for before
-        learning starts (an int >= 0)
-    :param batch_size: Minibatch size for each gradient update (of every network), an int >= 1
-    :param tau: the soft update coefficient ("Polyak update", in (0, 1]) of V_target
-    :param gamma: the discount factor, in [0, 1]
-    :param train_freq: Update the model every ``train_freq`` steps (an int >= 1). Alternatively
-        pass a tuple of frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
-    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``),
-        an int >= 1. Set to ``-1`` means to do as many gradient steps as steps done in the
-        environment during the rollout.
-    :param action_noise: the action noise type (None by default), this can help
-        for hard exploration problem. Cf common.noise for the different action noise type.
-    :param replay_buffer_class: Replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``.
-        (n-step buffers do not fit: G and r model one-step transitions.)
-    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation,
-        e.g. ``{"handle_timeout_termination": False}`` to treat truncations as terminations.
-    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
-        at a cost of more complexity.
-        See https://github.com/DLR-RM/stable-baselines3/issues/37#issuecomment-637501195
-    :param model_learning_rate: learning rate (constant, finite, > 0) of G, r, D_m and L
-    :param model_train_freq: Update G, r and D_m every ``model_train_freq`` gradient steps (an
-        int >= 1)
-    :param model_warmup_steps: Number of model updates (G, r, D_m and, with demonstrations, L)
-        made, on the transitions collected during ``learning_starts``, before the first critic
-        and actor update, so that neither starts by following an untrained model (an int >= 0)
-    :param adversarial_weight: Weight (finite, >= 0) of the WGAN generator loss in G's loss;
-        ``0`` turns the adversarial stream off (no D_m is built or trained)
-    :param policy_correction: Correct the critic's target from the replayed action a to the
-        actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the model's
-        Q(s, a) = r(s, a) + gamma * V_target(G(s, a)). V then values the current actor rather
-        than the mixture of past behaviours in the buffer, while the real reward and next
-        state stay in the target (the model only prices the change of action)
-    :param transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
-        steps), an int >= 1
-    :param gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
-        finite and >= 0
-    :param demonstrations: Expert observations for the learned reward: an array of shape
-        ``(n, obs_dim)``, or a path to a ``.npz`` file with an ``observations`` array (and
-        optionally ``next_observations``, also used as expert states). ``None``: env reward only
-    :param demo_reward: How the demonstration reward L(s') - L(s) is used: ``"replace"`` the
-        environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``)
-    :param demo_train_freq: Update L every ``demo_train_freq`` gradient steps (an int >= 1;
-        ignored without ``demonstrations``)
-    :param stats_window_size: Window size for the rollout logging, specifying the number of
-        episodes to average the reported success rate, mean episode length, and mean reward over
-        (an int >= 1)
-    :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation
-        (see :class:`~coachgan_sb3.mbddpg.policies.ModelBasedDDPGPolicy`: ``net_arch``,
-        ``model_net_arch``, ``activation_fn``, ...)
-    :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or
-        wrappers used), 2 for debug messages
-    :param seed: Seed for the pseudo random generators (an int in [0, 2**32 - 1], or None)
-    :param device: Device (cpu, cuda, ...) on which the code should be run.
-        Setting it to auto, the code will be run on the GPU if possible.
-    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    Args:
+        policy: the policy model to use (only ``"MlpPolicy"``: observations must be a flat Box).
+        env: the environment to learn from (if registered in Gym, can be str), with a
+            continuous (Box) action space and a flat (1-D Box) observation space (wrap others in
+            ``gymnasium.wrappers.FlattenObservation``).
+        learning_rate: learning rate for the actor's and critic's Adam optimizers (finite,
+            > 0); it can be a function of the current progress remaining (from 1 to 0), whose
+            value at 1 is checked.
+        buffer_size: size of the replay buffer (an int >= 1).
+        learning_starts: how many steps of the model to collect transitions for before
+            learning starts (an int >= 0).
+        batch_size: minibatch size for each gradient update (of every network), an int >= 1.
+        tau: the soft update coefficient ("Polyak update", in (0, 1]) of V_target.
+        gamma: the discount factor, in [0, 1].
+        train_freq: update the model every ``train_freq`` steps (an int >= 1). Alternatively
+            pass a tuple of frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
+        gradient_steps: how many gradient steps to do after each rollout (see ``train_freq``),
+            an int >= 1; ``-1`` means as many gradient steps as steps done in the environment
+            during the rollout.
+        action_noise: the action noise type (None by default), this can help for hard
+            exploration problems. Cf. ``common.noise`` for the different action noise types.
+        replay_buffer_class: replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``.
+            (n-step buffers do not fit: G and r model one-step transitions.)
+        replay_buffer_kwargs: keyword arguments to pass to the replay buffer on creation,
+            e.g. ``{"handle_timeout_termination": False}`` to treat truncations as terminations.
+        optimize_memory_usage: enable a memory efficient variant of the replay buffer at a cost
+            of more complexity. See
+            https://github.com/DLR-RM/stable-baselines3/issues/37#issuecomment-637501195
+        model_learning_rate: learning rate (constant, finite, > 0) of G, r, D_m and L.
+        model_train_freq: update G, r and D_m every ``model_train_freq`` gradient steps (an
+            int >= 1).
+        model_warmup_steps: number of model updates (G, r, D_m and, with demonstrations, L)
+            made, on the transitions collected during ``learning_starts``, before the first
+            critic and actor update, so that neither starts by following an untrained model (an
+            int >= 0).
+        adversarial_weight: weight (finite, >= 0) of the WGAN generator loss in G's loss;
+            ``0`` turns the adversarial stream off (no D_m is built or trained).
+        policy_correction: correct the critic's target from the replayed action a to the
+            actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the
+            model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)). V then values the current
+            actor rather than the mixture of past behaviours in the buffer, while the real
+            reward and next state stay in the target (the model only prices the change of
+            action).
+        transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
+            steps), an int >= 1.
+        gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
+            finite and >= 0.
+        demonstrations: expert observations for the learned reward: an array of shape
+            ``(n, obs_dim)``, or a path to a ``.npz`` file with an ``observations`` array (and
+            optionally ``next_observations``, also used as expert states). ``None``: env reward
+            only.
+        demo_reward: how the demonstration reward L(s') - L(s) is used: ``"replace"`` the
+            environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``).
+        demo_train_freq: update L every ``demo_train_freq`` gradient steps (an int >= 1;
+            ignored without ``demonstrations``).
+        stats_window_size: window size for the rollout logging, specifying the number of
+            episodes to average the reported success rate, mean episode length, and mean reward
+            over (an int >= 1).
+        tensorboard_log: the log location for tensorboard (if None, no logging).
+        policy_kwargs: additional arguments to be passed to the policy on creation (see
+            :class:`~coachgan_sb3.mbddpg.policies.ModelBasedDDPGPolicy`: ``net_arch``,
+            ``model_net_arch``, ``activation_fn``, ...).
+        verbose: verbosity level: 0 for no output, 1 for info messages (such as device or
+            wrappers used), 2 for debug messages.
+        seed: seed for the pseudo random generators (an int in [0, 2**32 - 1], or None).
+        device: device (cpu, cuda, ...) on which the code should be run. Setting it to auto,
+            the code will be run on the GPU if possible.
+        _init_setup_model: whether or not to build the network at the creation of the instance.
+
+    Raises:
+        ValueError: for an argument outside its range above, a discrete action space or a
+            non-flat observation space.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MlpPolicy}
@@ -221,7 +228,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         policy_kwargs: dict[str, Any] | None = None,
         verbose: int = 0,
         seed: int | None = None,
-        device: th.device | str = "auto",
+        device: torch.device | str = "auto",
         _init_setup_model: bool = True,
     ):
         # Check what can be checked before an environment is made (the env in _wrap_env)
@@ -387,7 +394,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             # The critic's update leaves the actor as it is: one forward serves both updates
             actions = self.actor(replay_data.observations)
 
-            with th.no_grad():
+            with torch.no_grad():
                 rewards = self.training_rewards(
                     replay_data.observations, replay_data.next_observations, replay_data.rewards
                 )
@@ -439,9 +446,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
         critic = self.transition_critic
         if critic is not None:
-            with th.no_grad():
-                fake = th.cat([inputs, self.dynamics(obs, actions)], dim=1)
-            real = th.cat([inputs, target], dim=1)
+            with torch.no_grad():
+                fake = torch.cat([inputs, self.dynamics(obs, actions)], dim=1)
+            real = torch.cat([inputs, target], dim=1)
             for _ in range(self.transition_critic_steps):
                 critic_loss, wasserstein = wgan_critic_step(
                     critic, critic.optimizer, real, fake, self.gradient_penalty_weight
@@ -454,7 +461,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         with frozen(critic):
             loss = dynamics_loss
             if critic is not None:
-                adversarial_loss = -critic(th.cat([inputs, predicted], dim=1)).mean()
+                adversarial_loss = -critic(torch.cat([inputs, predicted], dim=1)).mean()
                 loss = loss + self.adversarial_weight * adversarial_loss
                 losses["dynamics_adversarial_loss"].append(adversarial_loss.item())
             self.dynamics.optimizer.zero_grad()
@@ -463,20 +470,20 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         losses["dynamics_loss"].append(dynamics_loss.item())
 
     def policy_correction_term(
-        self, obs: th.Tensor, own_actions: th.Tensor, replayed_actions: th.Tensor
-    ) -> th.Tensor:
+        self, obs: torch.Tensor, own_actions: torch.Tensor, replayed_actions: torch.Tensor
+    ) -> torch.Tensor:
         """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
         what the actor's action (``own_actions``) would have gained over the replayed one."""
         # One batch of both actions: half the calls of the networks
         both = self.model_return(
-            obs.repeat(2, 1), th.cat([own_actions, replayed_actions]), self.critic_target
+            obs.repeat(2, 1), torch.cat([own_actions, replayed_actions]), self.critic_target
         )
         own, replayed = both.chunk(2)
         return own - replayed
 
     def model_return(
-        self, obs: th.Tensor, actions: th.Tensor, critic: ValueCritic | None = None
-    ) -> th.Tensor:
+        self, obs: torch.Tensor, actions: torch.Tensor, critic: ValueCritic | None = None
+    ) -> torch.Tensor:
         """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``
         (``critic``: the V to use, the trained one by default)."""
         critic = self.critic if critic is None else critic
@@ -487,8 +494,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         return rewards + self.gamma * critic(next_obs)
 
     def training_rewards(
-        self, obs: th.Tensor, next_obs: th.Tensor, env_rewards: th.Tensor
-    ) -> th.Tensor:
+        self, obs: torch.Tensor, next_obs: torch.Tensor, env_rewards: torch.Tensor
+    ) -> torch.Tensor:
         """The rewards of real transitions the critic learns from: the env's, or with
         demonstrations L(s') - L(s) in place of them or added to them (``demo_reward``)."""
         if self.demo_discriminator is None:
@@ -496,7 +503,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         demo_rewards = self._demo_rewards(obs, next_obs)
         return demo_rewards if self.demo_reward == "replace" else env_rewards + demo_rewards
 
-    def _demo_rewards(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+    def _demo_rewards(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         assert self.demo_discriminator is not None
         normalize = self.normalizer.obs
         return self.demo_discriminator(normalize(next_obs)) - self.demo_discriminator(
@@ -510,8 +517,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         states (fake)."""
         assert self.demo_discriminator is not None and self.demonstrations is not None
         disc = self.demo_discriminator
-        idx = th.randint(len(self.demonstrations), (len(replay_data.observations),)).numpy()
-        expert = self.normalizer.obs(th.as_tensor(self.demonstrations[idx], device=self.device))
+        idx = torch.randint(len(self.demonstrations), (len(replay_data.observations),)).numpy()
+        expert = self.normalizer.obs(torch.as_tensor(self.demonstrations[idx], device=self.device))
         agent = self.normalizer.obs(replay_data.next_observations)
         loss, wasserstein = wgan_critic_step(
             disc, disc.optimizer, expert, agent, self.gradient_penalty_weight
@@ -561,9 +568,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     ) -> None:
         """Load a replay buffer from a pickle file, and the normalisation statistics from it.
 
-        :param path: Path to the pickled replay buffer.
-        :param truncate_last_traj: Only used with ``HerReplayBuffer`` (see SB3's
-            ``OffPolicyAlgorithm.load_replay_buffer``).
+        Args:
+            path: path to the pickled replay buffer.
+            truncate_last_traj: only used with ``HerReplayBuffer`` (see SB3's
+                ``OffPolicyAlgorithm.load_replay_buffer``).
         """
         super().load_replay_buffer(path, truncate_last_traj)
         buffer = self.replay_buffer

@@ -19,7 +19,7 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
 from typing import Any
 
 import numpy as np
-import torch as th
+import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
@@ -41,12 +41,13 @@ CRITIC_ADAM_BETAS = (0.5, 0.9)
 
 
 class ReplayNormalizer(nn.Module):
-    """
-    The replay buffer's running statistics, as buffers saved with the weights: ``obs``
-    standardises observations (what G, r, D_m, L, V and V_target read), ``delta`` changes of
-    state (what G predicts and D_m judges). Identity until the algorithm sets them.
+    """The replay buffer's running statistics, as buffers saved with the weights.
 
-    :param obs_dim: Size of the (flat) observation
+    ``obs`` standardises observations (what G, r, D_m, L, V and V_target read), ``delta``
+    changes of state (what G predicts and D_m judges). Identity until the algorithm sets them.
+
+    Args:
+        obs_dim: size of the (flat) observation.
     """
 
     def __init__(self, obs_dim: int) -> None:
@@ -54,27 +55,27 @@ class ReplayNormalizer(nn.Module):
         self.obs = Standardizer(obs_dim)
         self.delta = Standardizer(obs_dim)
 
-    @th.no_grad()
+    @torch.no_grad()
     def set_statistics(self, obs_rms: RunningMeanStd, delta_rms: RunningMeanStd) -> None:
         """Take the running statistics of the observations and of their changes."""
         for standardizer, rms in ((self.obs, obs_rms), (self.delta, delta_rms)):
-            standardizer.mean.copy_(th.as_tensor(rms.mean))
-            standardizer.std.copy_(th.as_tensor(np.sqrt(rms.var + 1e-8)))
+            standardizer.mean.copy_(torch.as_tensor(rms.mean))
+            standardizer.std.copy_(torch.as_tensor(np.sqrt(rms.var + 1e-8)))
 
 
 class ValueCritic(BaseModel):
-    """
-    State-value network V(s) of the normalised observation.
+    """State-value network V(s) of the normalised observation.
 
-    :param observation_space: Observation space
-    :param action_space: Action space (unused by the network, kept for SB3's ``BaseModel``)
-    :param net_arch: Hidden layer sizes
-    :param features_extractor: Network to extract features (a ``nn.Flatten()`` for vectors)
-    :param features_dim: Number of features
-    :param normalizer: The statistics the observation is standardised with (shared, not owned:
-        V_target reads the same module as V, and it is not polyak-averaged)
-    :param activation_fn: Activation function
-    :param normalize_images: Whether to divide image observations by 255
+    Args:
+        observation_space: observation space.
+        action_space: action space (unused by the network, kept for SB3's ``BaseModel``).
+        net_arch: hidden layer sizes.
+        features_extractor: network to extract features (a ``nn.Flatten()`` for vectors).
+        features_dim: number of features.
+        normalizer: the statistics the observation is standardised with (shared, not owned:
+            V_target reads the same module as V, and it is not polyak-averaged).
+        activation_fn: activation function.
+        normalize_images: whether to divide image observations by 255.
     """
 
     def __init__(
@@ -97,23 +98,23 @@ class ValueCritic(BaseModel):
         self.normalizer = normalizer
         self.v_net = nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
 
-    def forward(self, obs: th.Tensor) -> th.Tensor:
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
         normalized = self.normalizer.obs(obs)
         return self.v_net(self.extract_features(normalized, self.features_extractor))
 
 
 class EnvironmentModel(nn.Module):
-    """
-    Environment generator G(s, a): predicts the next observation as ``s + delta``.
+    """Environment generator G(s, a): predicts the next observation as ``s + delta``.
 
     The network sees the normalised observation and the (already [-1, 1]) action and outputs the
     normalised change of state.
 
-    :param obs_dim: Size of the (flat) observation
-    :param action_dim: Size of the action
-    :param net_arch: Hidden layer sizes
-    :param normalizer: The statistics of observations and changes of state (shared)
-    :param activation_fn: Activation function
+    Args:
+        obs_dim: size of the (flat) observation.
+        action_dim: size of the action.
+        net_arch: hidden layer sizes.
+        normalizer: the statistics of observations and changes of state (shared).
+        activation_fn: activation function.
     """
 
     def __init__(
@@ -130,27 +131,29 @@ class EnvironmentModel(nn.Module):
             *create_mlp(obs_dim + action_dim, obs_dim, net_arch, activation_fn)
         )
 
-    def inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def inputs(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """(normalised s, a): what G, the reward model and D_m read."""
-        return th.cat([self.normalizer.obs(obs), actions], dim=1)
+        return torch.cat([self.normalizer.obs(obs), actions], dim=1)
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """The normalised predicted change of state."""
         return self.net(self.inputs(obs, actions))
 
-    def predict_next_obs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def predict_next_obs(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """The predicted next observation, differentiable in ``obs`` and ``actions``."""
         return obs + self.normalizer.delta.inverse(self(obs, actions))
 
 
 class ScoreNetwork(nn.Module):
-    """
-    An MLP from a flat input to one score: the reward model r(s, a), the transition critic
-    D_m(s, a, s') and the demonstration discriminator L(s) are all of this shape.
+    """An MLP from a flat input to one score.
 
-    :param input_dim: Size of the input vector
-    :param net_arch: Hidden layer sizes
-    :param activation_fn: Activation function
+    The reward model r(s, a), the transition critic D_m(s, a, s') and the demonstration
+    discriminator L(s) are all of this shape.
+
+    Args:
+        input_dim: size of the input vector.
+        net_arch: hidden layer sizes.
+        activation_fn: activation function.
     """
 
     def __init__(
@@ -159,32 +162,35 @@ class ScoreNetwork(nn.Module):
         super().__init__()
         self.net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
 
-    def forward(self, x: th.Tensor) -> th.Tensor:
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
 
 
 class ModelBasedDDPGPolicy(BasePolicy):
-    """
-    Policy class (actor, value critic and model networks) for ModelBasedDDPG.
+    """Policy class (actor, value critic and model networks) for ModelBasedDDPG.
 
-    :param observation_space: Observation space (a flat ``Box``)
-    :param action_space: Action space (a ``Box``)
-    :param lr_schedule: Learning rate schedule of the actor and the critic
-    :param net_arch: Hidden layer sizes (each >= 1) of the actor and the critic: a list shared by
-        both, or a dict ``{"pi": [...], "vf": [...]}`` (``"vf"``: V(s), there is no Q-network).
-        Default ``[400, 300]`` (DDPG's)
-    :param model_net_arch: Hidden layer sizes (each >= 1) of G, r, D_m and L. Default
-        ``[256, 256]``
-    :param activation_fn: Activation function of every network
-    :param model_learning_rate: Learning rate of G, r, D_m and L (constant)
-    :param use_transition_critic: Whether to build D_m (the adversarial model stream)
-    :param use_demo_discriminator: Whether to build L (the demonstration reward)
-    :param features_extractor_class: Features extractor of the actor and the critic
-    :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
-    :param normalize_images: Whether to normalize images or not, dividing by 255.0
-    :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
-    :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to
-        the actor, critic, G and r optimizers (D_m and L use Adam with betas (0.5, 0.9))
+    Args:
+        observation_space: observation space (a flat ``Box``).
+        action_space: action space (a ``Box``).
+        lr_schedule: learning rate schedule of the actor and the critic.
+        net_arch: hidden layer sizes (each >= 1) of the actor and the critic: a list shared by
+            both, or a dict ``{"pi": [...], "vf": [...]}`` (``"vf"``: V(s), there is no
+            Q-network). Default ``[400, 300]`` (DDPG's).
+        model_net_arch: hidden layer sizes (each >= 1) of G, r, D_m and L. Default ``[256, 256]``.
+        activation_fn: activation function of every network.
+        model_learning_rate: learning rate of G, r, D_m and L (constant).
+        use_transition_critic: whether to build D_m (the adversarial model stream).
+        use_demo_discriminator: whether to build L (the demonstration reward).
+        features_extractor_class: features extractor of the actor and the critic.
+        features_extractor_kwargs: keyword arguments to pass to the features extractor.
+        normalize_images: whether to normalize images or not, dividing by 255.0.
+        optimizer_class: the optimizer to use, ``torch.optim.Adam`` by default.
+        optimizer_kwargs: additional keyword arguments, excluding the learning rate, to pass to
+            the actor, critic, G and r optimizers (D_m and L use Adam with betas (0.5, 0.9)).
+
+    Raises:
+        ValueError: for a ``net_arch`` dict with keys other than ``"pi"`` and ``"vf"``, or a
+            layer size below 1.
     """
 
     actor: Actor
@@ -210,7 +216,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
-        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_class: type[torch.optim.Optimizer] = torch.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ):
         super().__init__(
@@ -303,7 +309,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
             )
         for net in (self.transition_critic, self.demo_discriminator):
             if net is not None:
-                net.optimizer = th.optim.Adam(  # type: ignore[assignment]
+                net.optimizer = torch.optim.Adam(  # type: ignore[assignment]
                     net.parameters(), lr=self.model_learning_rate, betas=CRITIC_ADAM_BETAS
                 )
 
@@ -326,10 +332,10 @@ class ModelBasedDDPGPolicy(BasePolicy):
         )
         return data
 
-    def forward(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+    def forward(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
         return self._predict(observation, deterministic=deterministic)
 
-    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
         # The actor is deterministic: ``deterministic`` is ignored, as in SB3's TD3
         return self.actor(observation)
 
