@@ -1,6 +1,7 @@
 """The CoachGAN building blocks: teacher (conditional WGAN-GP), ISV maps, serialization."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -193,12 +194,30 @@ def test_analytic_fk_matches_the_simulator(n_joints):
     for q in env.arm.sample_poses(rng, 20):
         env.reset(seed=0, options={"joint_angles": q})
         body = env._links[-1]
-        (bat,) = [s for s in body.shapes if s.radius == env.arm.bat_radius]
+        (bat,) = [s for s in body.shapes if s.radius == env.arm.tool_radius]
         a, b = body.local_to_world(bat.a), body.local_to_world(bat.b)
         simulated = (np.array(a) + np.array(b)) / 2
         torch_fk = fk(None, torch.as_tensor(q[None])).numpy()[0]
         assert np.abs(torch_fk - simulated).max() < 1e-5
-        np.testing.assert_allclose(torch_fk, env.arm.bat_position(q), atol=1e-12)
+        np.testing.assert_allclose(torch_fk, env.arm.tool_position(q), atol=1e-12)
+
+
+def test_analytic_fk_takes_the_old_point_names():
+    """Points named before the arm's tool had a name: deprecated in code, silent in files."""
+    arm = ArmSpec.default(3)
+    q = torch.as_tensor(arm.sample_poses(np.random.default_rng(0), 8))
+    old_arm = {
+        ("bat" + k[4:] if k.startswith("tool_") else k): v for k, v in arm.to_dict().items()
+    }
+    for old, new in (("bat_center", "tool_center"), ("bat_tip", "tool_tip")):
+        with pytest.warns(DeprecationWarning, match=f"point='{old}'.*deprecated.*'{new}'"):
+            fk = AnalyticFK(arm, point=old)
+        assert fk.point == new and fk.get_config()["point"] == new
+        assert torch.equal(fk(None, q), AnalyticFK(arm, point=new)(None, q))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            saved = AnalyticFK.from_config({"arm": old_arm, "point": old})
+        assert saved.point == new and saved.arm == arm
 
 
 def test_analytic_fk_is_differentiable():

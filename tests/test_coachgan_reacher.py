@@ -35,8 +35,8 @@ def test_analytic_fk_points_match_the_arm_spec(n_links):
     q = arm.sample_poses(np.random.default_rng(n_links), 64)
     kin = arm.forward_kinematics(q)
     for point, want in (
-        ("bat_center", kin.bat_center),
-        ("bat_tip", kin.bat_tip),
+        ("tool_center", kin.tool_center),
+        ("tool_tip", kin.tool_tip),
         ("effector", kin.effector),
     ):
         fk = AnalyticFK(arm, point=point)
@@ -45,15 +45,15 @@ def test_analytic_fk_points_match_the_arm_spec(n_links):
         assert np.abs(got - want).max() < 1e-5  # what a student trains on
         rebuilt = build_module(module_spec(fk))
         assert rebuilt.point == point and rebuilt.get_config() == fk.get_config()
-    # The fingertip of the MuJoCo model is the bat tip.
+    # The fingertip of the MuJoCo model is the tool tip.
     env = PlanarReacherEnv(n_links=n_links)
-    fk = AnalyticFK(arm, point="bat_tip")
+    fk = AnalyticFK(arm, point="tool_tip")
     for pose in q[:5]:
         env.set_state(np.concatenate([pose, [0.1, 0.0]]), np.zeros(n_links + 2))
         assert np.abs(fk(None, torch.as_tensor(pose[None])).numpy()[0] - env.fingertip).max() < 1e-5
-    # The default, and configs saved before ``point`` existed, give the bat centre.
-    assert AnalyticFK(arm).point == "bat_center"
-    assert AnalyticFK.from_config({"arm": arm.to_dict()}).point == "bat_center"
+    # The default, and configs saved before ``point`` existed, give the tool centre.
+    assert AnalyticFK(arm).point == "tool_center"
+    assert AnalyticFK.from_config({"arm": arm.to_dict()}).point == "tool_center"
     with pytest.raises(ValueError, match="point"):
         AnalyticFK(arm, point="elbow")
 
@@ -106,7 +106,7 @@ def reacher_student(teacher, n_links=3):
         "MlpPolicy",
         env,
         teacher=teacher,
-        isv_map=AnalyticFK(arm, point="bat_tip"),
+        isv_map=AnalyticFK(arm, point="tool_tip"),
         seed=0,
         policy_kwargs={"net_arch": [64, 64]},
         n_conditions=1024,
@@ -122,7 +122,7 @@ def test_reacher_student_learns_to_reach_without_stepping_its_env(teacher):
 
     def fingertip_errors():
         q = student.sample_poses(goals, seed=0)
-        return np.linalg.norm(arm.forward_kinematics(q).bat_tip - goals, axis=1)
+        return np.linalg.norm(arm.forward_kinematics(q).tool_tip - goals, axis=1)
 
     before = fingertip_errors()
     student.learn(600)
@@ -149,7 +149,7 @@ def test_reacher_student_save_load_keeps_the_condition_slice(teacher, tmp_path):
     student.save(tmp_path / "student.zip")
     loaded = CoachGANStudent.load(tmp_path / "student.zip")
     assert loaded.condition_slice == [8, 10] and loaded.policy.condition_slice == (8, 10)
-    assert loaded.isv_map.point == "bat_tip"
+    assert loaded.isv_map.point == "tool_tip"
     obs = np.stack([gym.make("PlanarReacher-v0", n_links=4).reset(seed=s)[0] for s in range(9)])
     np.testing.assert_array_equal(
         loaded.predict(obs, deterministic=True)[0], student.predict(obs, deterministic=True)[0]
@@ -199,7 +199,7 @@ def recorded_episodes(n_episodes=12, env_id="PlanarReacher-v0"):
         offset = [0.0, 0.01, 0.1][k % 3]  # reached and held, reached, never reached
         env.unwrapped.set_state(
             np.concatenate(
-                [env.unwrapped.joint_angles, arm.forward_kinematics(q).bat_tip + offset]
+                [env.unwrapped.joint_angles, arm.forward_kinematics(q).tool_tip + offset]
             ),
             np.zeros(env.unwrapped.model.nv),
         )
@@ -277,7 +277,7 @@ def test_reach_helpers_score_held_poses_and_policies():
     env = gym.make("PlanarReacher-v0", n_links=3, control="pose")
     arm = env.unwrapped.arm
     q = arm.sample_poses(np.random.default_rng(5), 10)
-    goals = arm.forward_kinematics(q).bat_tip
+    goals = arm.forward_kinematics(q).tool_tip
     goals[5:] += 0.05  # the last five held poses miss their goal
     held = reach_with_held_poses(env, q, goals)
     assert held.final_success.tolist() == [True] * 5 + [False] * 5

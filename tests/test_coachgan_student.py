@@ -39,7 +39,7 @@ def teacher() -> ConditionalWGANGP:
     poses, found = find_intercepting_poses(arm, launches, rng, points_per_path=3, restarts=2)
     torch.manual_seed(0)
     teacher = ConditionalWGANGP(5, 2, hidden=(64, 64), learning_rate=5e-4)
-    teacher.fit(launches[found], arm.bat_position(poses[found]), n_steps=300)
+    teacher.fit(launches[found], arm.tool_position(poses[found]), n_steps=300)
     return teacher
 
 
@@ -228,7 +228,7 @@ def test_matching_teacher_and_isv_maps_are_accepted():
     rebound = ISVChain(AnalyticFK(arm), ReboundPredictor(hidden=(8,)))
     for isv_map in (
         "analytic",
-        AnalyticFK(arm, point="bat_tip"),
+        AnalyticFK(arm, point="tool_tip"),
         LearnedFK(arm, hidden=(8,)),
         rebound,
     ):

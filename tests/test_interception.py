@@ -61,13 +61,13 @@ def test_fast_balls_never_pass_through_a_held_bat():
     arm, court = env.arm, env.court
     pose = arm.clip(arm.denormalize(np.array([0.55, -0.2, 0.3, 0.4], dtype=np.float32)))
     kin = arm.forward_kinematics(pose)
-    centre, along = kin.bat_center, (kin.bat_tip - kin.effector) / arm.bat_length
+    centre, along = kin.tool_center, (kin.tool_tip - kin.effector) / arm.tool_length
     normal = np.array([-along[1], along[0]])
     if normal[0] > 0:  # face the wall side, away from the links
         normal = -normal
     shots = 0
     angles = np.linspace(-0.8, 0.8, 25)  # wider angles from the effector side meet a link
-    offsets = np.linspace(-0.4, 0.4, 5) * arm.bat_length
+    offsets = np.linspace(-0.4, 0.4, 5) * arm.tool_length
     for angle in angles:
         direction = np.cos(angle) * -normal + np.sin(angle) * along
         if direction[0] <= 0:  # a launch moves towards the arm

@@ -137,7 +137,7 @@ def test_observation_layout_and_fingertip_follow_the_arm_spec(n_links, link_leng
     target = np.array([0.05, -0.1])
     env.set_state(np.concatenate([q, target]), np.concatenate([qdot, [0.0, 0.0]]))
     # MuJoCo's chain and ArmSpec's forward kinematics agree (q[0] absolute, q[i] relative).
-    np.testing.assert_allclose(env.fingertip, arm.forward_kinematics(q).bat_tip, atol=1e-12)
+    np.testing.assert_allclose(env.fingertip, arm.forward_kinematics(q).tool_tip, atol=1e-12)
     obs = env._get_obs()
     n = n_links
     np.testing.assert_allclose(obs[:n], np.cos(q))
@@ -157,7 +157,7 @@ def test_pose_control_reaches_and_holds_the_pose(n_links):
     for k in range(4):
         env.reset(seed=k)
         action = rng.uniform(-1, 1, n_links).astype(np.float32)
-        want = env.arm.forward_kinematics(env.arm.denormalize(action)).bat_tip
+        want = env.arm.forward_kinematics(env.arm.denormalize(action)).tool_tip
         for _ in range(30):  # 0.6 s
             env.step(action)
         assert np.linalg.norm(env.fingertip - want) < 0.01
@@ -368,7 +368,7 @@ def test_goal_env_rewards_match_compute_reward_in_a_batch(reward_type):
     env = gym.make("PlanarReacherGoal-v0", n_links=3, control="pose", reward_type=reward_type)
     goal_env = env.unwrapped
     pose = np.array([0.5, 0.8, -0.6])
-    obs, info = env.reset(seed=0, options={"target": goal_env.arm.forward_kinematics(pose).bat_tip})
+    obs, info = env.reset(seed=0, options={"target": goal_env.arm.forward_kinematics(pose).tool_tip})
     assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
     assert obs["observation"].shape == (9,)
     assert goal_env.distance_threshold == pytest.approx(0.02)
@@ -409,7 +409,7 @@ def test_goal_env_rewards_match_compute_reward_in_a_batch(reward_type):
 def test_goal_env_success_when_the_fingertip_is_on_the_target():
     env = PlanarReacherGoalEnv(control="pose")
     q = np.array([0.4, 0.9])
-    target = env.arm.forward_kinematics(q).bat_tip
+    target = env.arm.forward_kinematics(q).tool_tip
     env.reset(seed=0, options={"target": target})
     action = env.arm.normalize(q).astype(np.float32)
     for _ in range(50):
@@ -456,7 +456,7 @@ def test_her_trains_td3_on_the_goal_env():
 def test_info_reports_the_first_step_within_the_goal_radius(env_class):
     env = env_class(n_links=3, control="pose")
     q = np.array([0.6, -0.9, 1.2])
-    target = env.arm.forward_kinematics(q).bat_tip
+    target = env.arm.forward_kinematics(q).tool_tip
     env.reset(seed=0, options={"target": target})
     action = env.arm.normalize(q).astype(np.float32)
     infos = [env.step(action)[-1] for _ in range(50)]

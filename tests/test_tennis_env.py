@@ -323,7 +323,7 @@ def test_interception_reward_and_isv_info():
                 break
         assert info["bat_contact"] and info["intercepted"]
         assert before["contact_step"] == info["contact_step"] >= 0
-        np.testing.assert_allclose(info["bat_position"], env.arm.bat_position(pose), atol=1e-12)
+        np.testing.assert_allclose(info["bat_position"], env.arm.tool_position(pose), atol=1e-12)
         np.testing.assert_array_equal(info["contact_joint_angles"], pose)
         # The bat changed the ball's flight: its velocity is no longer the free-flight one.
         t_contact = (info["contact_step"] + 1) * env.court.dt

@@ -5,8 +5,8 @@ same bodies, geoms (hence masses and inertias, computed from the geoms), joints,
 options, in the same order, so the two simulate alike to the last bit. More links, or other
 lengths, extend the chain and scale the arena with the arm's total link length.
 
-The arm's ``bat_length`` is the fingertip offset: in ``reacher.xml`` the fingertip sits 1 cm
-beyond the end of the last link, where a bat would start.
+The arm's tool is the fingertip offset: in ``reacher.xml`` the fingertip sits 1 cm beyond the
+end of the last link, at the tool's tip.
 """
 
 from __future__ import annotations
@@ -44,8 +44,8 @@ def reacher_arm(
         link_lengths: one length per link in metres; ``None`` gives ``n_links`` equal links of
             0.2 m in all, so any ``n_links`` covers Reacher-v5's workspace (two links of 0.1 m).
         fingertip_offset: distance in metres from the end of the last link to the fingertip
-            (> 0), stored as the arm's ``bat_length``: the fingertip is
-            ``arm.forward_kinematics(q).bat_tip``. ``None``: reacher.xml's 0.01 m, scaled by
+            (> 0), stored as the arm's ``tool_length``: the fingertip is
+            ``arm.forward_kinematics(q).tool_tip``. ``None``: reacher.xml's 0.01 m, scaled by
             :func:`arena_scale`.
         joint_limits: ``(low, high)`` radians per joint; ``None`` gives ``(-pi, pi)`` for the
             first joint (a full turn: the MuJoCo joint is unlimited, like Reacher-v5's
@@ -72,12 +72,12 @@ def reacher_arm(
     fingertip_offset = check_number("fingertip_offset", fingertip_offset, low=0.0, strict=True)
     return ArmSpec(
         link_lengths=tuple(link_lengths),
-        bat_length=fingertip_offset,
+        tool_length=fingertip_offset,
         base=(0.0, 0.0),
         joint_limits=tuple(tuple(p) for p in joint_limits),
         # reacher.xml's capsules and fingertip sphere, scaled with the arm.
         link_radius=0.01 * scale,
-        bat_radius=0.01 * scale,
+        tool_radius=0.01 * scale,
     )
 
 
@@ -102,7 +102,7 @@ def reacher_mjcf(
     """The MJCF model of a planar reacher for ``arm`` (base at the origin, z up).
 
     Bodies ``body0 .. body{n-1}`` carry capsules ``link{i}`` and hinges ``joint{i}``; body
-    ``fingertip`` sits ``arm.bat_length`` beyond the last link; body ``target`` moves on slide
+    ``fingertip`` sits ``arm.tool_length`` beyond the last link; body ``target`` moves on slide
     joints ``target_x``, ``target_y`` (the last two entries of ``qpos``, as in Reacher-v5).
     Camera ``top`` looks straight down on the whole arena. As in reacher.xml every geom has
     ``contype="0"``, so nothing ever collides: the links pass through each other and the walls
@@ -174,9 +174,9 @@ def reacher_mjcf(
         indent += "\t"
         parent_length = length
     lines += [
-        f'{indent}<body name="fingertip" pos="{_f(parent_length + arm.bat_length)} 0 0">',
+        f'{indent}<body name="fingertip" pos="{_f(parent_length + arm.tool_length)} 0 0">',
         f'{indent}\t<geom name="fingertip" pos="0 0 0" rgba="0.0 0.8 0.6 1" '
-        f'size="{_f(arm.bat_radius)}" type="sphere"/>',
+        f'size="{_f(arm.tool_radius)}" type="sphere"/>',
         f"{indent}</body>",
     ]
     for _ in range(arm.n_joints):

@@ -44,7 +44,8 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
     be reached.
 
     The fingertip is 1 cm beyond the end of the last link, as in ``reacher.xml``: it is the
-    arm's bat tip, ``arm.forward_kinematics(q).bat_tip`` (``arm.bat_length`` is that offset).
+    tip of the arm's tool, ``arm.forward_kinematics(q).tool_tip`` (``arm.tool_length`` is that
+    offset).
     Distances are in metres; the default links share 0.2 m whatever their number, so every
     ``n_links`` works in Reacher-v5's arena. Other lengths scale reacher.xml's arena, the target
     disc, the default fingertip offset, the geoms' radii and the camera by ``scale``, the total

@@ -70,7 +70,7 @@ class Court:
     def max_ball_speed(self, arm: ArmSpec) -> float:
         """Fastest ball (m/s) whose contacts with a held ``arm`` the physics step resolves: it
         moves at most ``ball_radius`` plus the arm's thinnest radius per physics step."""
-        return (self.ball_radius + min(arm.link_radius, arm.bat_radius)) / self.substep_dt
+        return (self.ball_radius + min(arm.link_radius, arm.tool_radius)) / self.substep_dt
 
 
 def check_launches(

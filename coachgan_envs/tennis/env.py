@@ -12,7 +12,7 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 
-from coachgan_envs.arm import DEFAULT_BAT_LENGTH, ArmSpec
+from coachgan_envs.arm import DEFAULT_TOOL_LENGTH, ArmSpec
 from coachgan_envs.checks import check_int, check_number
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges, check_launches
 
@@ -124,7 +124,8 @@ class Tennis2DEnv(gym.Env):
     - ``n_joints`` (4): joints of the arm, each with a link.
     - ``link_lengths`` (``None``): one length per joint; by default ``n_joints`` equal links of
       1.5 m in all, so that arms of 3 to 6 joints can all solve the task.
-    - ``bat_length`` (0.2): length of the bat, held in line with the last link.
+    - ``bat_length`` (0.2): length of the bat, held in line with the last link (the arm's
+      tool: ``arm.tool_length``).
     - ``control`` (``"velocity"``): ``"velocity"`` or ``"pose"``, see above.
     - ``render_mode`` (``None``): ``None``, ``"human"`` (a window) or ``"rgb_array"``.
     - ``launch_x``, ``launch_y``, ``launch_vx``, ``launch_vy``, ``target_height``: ``(low, high)``
@@ -153,7 +154,7 @@ class Tennis2DEnv(gym.Env):
         self,
         n_joints: int = 4,
         link_lengths: Sequence[float] | None = None,
-        bat_length: float = DEFAULT_BAT_LENGTH,
+        bat_length: float = DEFAULT_TOOL_LENGTH,
         control: str = "velocity",
         render_mode: str | None = None,
         launch_x: Sequence[float] = LaunchRanges.x,
@@ -197,11 +198,13 @@ class Tennis2DEnv(gym.Env):
         }.items():
             check_number(name, value, low=0.0)
         check_number("max_joint_speed", max_joint_speed, low=0.0, strict=True)
+        check_number("bat_length", bat_length, low=0.0, strict=True)  # named as the env takes it
 
+        # The bat is the arm's tool.
         if link_lengths is None:
-            self.arm = ArmSpec.default(int(n_joints), bat_length=bat_length)
+            self.arm = ArmSpec.default(int(n_joints), tool_length=bat_length)
         else:
-            self.arm = ArmSpec(link_lengths=tuple(link_lengths), bat_length=bat_length)
+            self.arm = ArmSpec(link_lengths=tuple(link_lengths), tool_length=bat_length)
         self.court = Court(substeps=physics_substeps)
         self.launch_ranges = LaunchRanges(
             x=launch_x, y=launch_y, vx=launch_vx, vy=launch_vy, target_height=target_height
@@ -244,7 +247,7 @@ class Tennis2DEnv(gym.Env):
         # physics step under which the ball cannot pass through a link or the bat.
         arm = self.arm
         extents = [length + arm.link_radius for length in arm.link_lengths]
-        extents[-1] += arm.bat_length + arm.bat_radius - arm.link_radius
+        extents[-1] += arm.tool_length + arm.tool_radius - arm.link_radius
         self._link_extents = extents
         self._contact_margin = self.court.max_ball_speed(arm) * self.court.substep_dt
         self._condition = self.launch_ranges.low.copy()
@@ -296,7 +299,7 @@ class Tennis2DEnv(gym.Env):
             shapes = [shape]
             if i == arm.n_joints - 1:
                 bat = pymunk.Segment(
-                    body, (length, 0.0), (length + arm.bat_length, 0.0), arm.bat_radius
+                    body, (length, 0.0), (length + arm.tool_length, 0.0), arm.tool_radius
                 )
                 bat.collision_type = _BAT
                 bat.elasticity = court.bat_elasticity
@@ -455,7 +458,7 @@ class Tennis2DEnv(gym.Env):
             isv["bat_contact"] = True
             isv["contact_step"] = self._step_count
             isv["contact_joint_angles"] = q
-            isv["bat_position"] = self.arm.bat_position(q)
+            isv["bat_position"] = self.arm.tool_position(q)
             isv["rebound_velocity"] = np.array(self._ball.velocity)
 
     def _end_flight(self, x0: float, y0: float, x1: float, y1: float) -> bool:

@@ -106,7 +106,7 @@ def _flight_window(arm: ArmSpec, court: Court, path: np.ndarray) -> np.ndarray:
     r = court.ball_radius
     ended = (path[..., 1] < r) | (path[..., 0] > court.width - r)
     end_step = np.where(ended.any(axis=0), ended.argmax(axis=0), path.shape[0] - 1)
-    margin = max(arm.link_radius, arm.bat_radius) + r
+    margin = max(arm.link_radius, arm.tool_radius) + r
     near = np.linalg.norm(path - np.asarray(arm.base), axis=-1) < arm.reach + margin
     return near & (np.arange(path.shape[0])[:, None] <= end_step[None, :])
 

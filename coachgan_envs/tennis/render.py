@@ -93,8 +93,8 @@ class CourtRenderer:
         link_px = max(2, round(2 * arm.link_radius * self.scale))
         for a, b in zip(joints[:-1], joints[1:], strict=True):
             pygame.draw.line(canvas, _LINK, a, b, link_px)
-        bat_px = max(2, round(2 * arm.bat_radius * self.scale))
-        pygame.draw.line(canvas, _BAT, joints[-1], px(kin.bat_tip), bat_px)
+        bat_px = max(2, round(2 * arm.tool_radius * self.scale))
+        pygame.draw.line(canvas, _BAT, joints[-1], px(kin.tool_tip), bat_px)
         for j in joints[:-1]:
             pygame.draw.circle(canvas, _JOINT, j, max(2, link_px // 2 + 1))
 

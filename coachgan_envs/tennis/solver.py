@@ -31,8 +31,8 @@ def solve_bat_pose(
     eye = np.eye(rows) * damping**2
     for _ in range(iterations):
         kin = arm.forward_kinematics(q)
-        err = bat_center - kin.bat_center
-        lever = kin.bat_center[:, None, :] - kin.joints[:, :-1, :]  # (M, N, 2)
+        err = bat_center - kin.tool_center
+        lever = kin.tool_center[:, None, :] - kin.joints[:, :-1, :]  # (M, N, 2)
         jac = np.stack([-lever[..., 1], lever[..., 0]], axis=1)
         if bat_angle is not None:
             err_ang = np.angle(np.exp(1j * (bat_angle - kin.link_angles[:, -1])))

@@ -2,8 +2,9 @@
 
 The three configurations of the CoachGAN paper, section 4.2:
 
-1. :class:`AnalyticFK` (actual kinematics): the bat position (or another point of the arm, e.g.
-   a reacher's fingertip) from the arm's own forward kinematics, no trainable parameters.
+1. :class:`AnalyticFK` (actual kinematics): the tool centre (Tennis2D's bat position) or
+   another point of the arm (a reacher's fingertip: the tool tip) from the arm's own forward
+   kinematics, no trainable parameters.
 2. :class:`LearnedFK` (approximated kinematics): an MLP fitted to the arm's forward kinematics on
    random poses, without any task interaction.
 3. ball rebound speed: a task model of ``(condition, point)`` behind a kinematics map
@@ -16,6 +17,7 @@ can be saved by :mod:`coachgan_sb3.serialization` (``get_config``/``from_config`
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -28,32 +30,41 @@ from coachgan_sb3.nn import Standardizer, mlp
 from coachgan_sb3.serialization import build_module, module_spec
 
 #: Points of the arm :class:`AnalyticFK` can return, named as in
-#: :class:`~coachgan_envs.arm.ArmKinematics`.
-FK_POINTS = ("bat_center", "bat_tip", "effector")
+#: :class:`~coachgan_envs.arm.ArmKinematics`, and how far beyond the effector, in tool lengths
+#: along the last link, each lies.
+FK_POINTS = {"tool_center": 0.5, "tool_tip": 1.0, "effector": 0.0}
+#: The points' names before the arm's tool had one.
+_RENAMED_POINTS = {"bat_center": "tool_center", "bat_tip": "tool_tip"}
 
 
 class AnalyticFK(nn.Module):
     """A point of ``arm`` for joint angles ``q``: :meth:`ArmSpec.forward_kinematics` in torch.
 
-    Reads the link lengths, base and bat length from the same :class:`ArmSpec` as the
+    Reads the link lengths, base and tool length from the same :class:`ArmSpec` as the
     simulator, and is held against it by the tests.
 
     Args:
         arm: the arm's geometry.
         point: which point of :class:`~coachgan_envs.arm.ArmKinematics` to return:
-            ``"bat_center"`` (default, the bat position of Tennis2D's ISV), ``"bat_tip"`` (the
-            free end of the bat: a reacher's fingertip, see
+            ``"tool_center"`` (default: the bat position of Tennis2D's ISV), ``"tool_tip"`` (the
+            free end of the tool: a reacher's fingertip, see
             :func:`~coachgan_envs.reacher.mjcf.reacher_arm`) or ``"effector"`` (the end of the
-            last link).
+            last link). ``"bat_center"`` and ``"bat_tip"``, their deprecated names, warn.
     """
 
-    def __init__(self, arm: ArmSpec, point: str = "bat_center") -> None:
+    def __init__(self, arm: ArmSpec, point: str = "tool_center") -> None:
         super().__init__()
+        if point in _RENAMED_POINTS:
+            warnings.warn(
+                f"AnalyticFK(point={point!r}) is deprecated, use point={_RENAMED_POINTS[point]!r}",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            point = _RENAMED_POINTS[point]
         if point not in FK_POINTS:
-            raise ValueError(f"point must be one of {FK_POINTS}, got {point!r}")
+            raise ValueError(f"point must be one of {list(FK_POINTS)}, got {point!r}")
         self.arm, self.point = arm, point
-        # How far beyond the effector, along the last link, the point lies.
-        self.bat_fraction = {"bat_center": 0.5, "bat_tip": 1.0, "effector": 0.0}[point]
+        self.tool_fraction = FK_POINTS[point]
         self.register_buffer("lengths", torch.tensor(arm.link_lengths, dtype=torch.float64))
         self.register_buffer("base", torch.tensor(arm.base, dtype=torch.float64))
 
@@ -62,19 +73,22 @@ class AnalyticFK(nn.Module):
 
     @classmethod
     def from_config(cls, config: dict[str, Any]) -> AnalyticFK:
-        # Configs saved before ``point`` existed meant the bat centre.
-        return cls(ArmSpec.from_dict(config["arm"]), point=config.get("point", "bat_center"))
+        """The map of a :meth:`get_config`, also as saved before the tool was named (old point
+        names load silently) or before ``point`` existed (then it meant the tool centre)."""
+        point = config.get("point", "tool_center")
+        return cls(ArmSpec.from_dict(config["arm"]), point=_RENAMED_POINTS.get(point, point))
 
     def forward(self, condition: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
         lengths, base = self.lengths.to(q.dtype), self.base.to(q.dtype)
         angles = torch.cumsum(q, dim=-1)
         units = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1)
         effector = base + (units * lengths[:, None]).sum(dim=-2)
-        return effector + self.bat_fraction * self.arm.bat_length * units[..., -1, :]
+        return effector + self.tool_fraction * self.arm.tool_length * units[..., -1, :]
 
 
 class LearnedFK(nn.Module):
-    """An MLP approximating the bat centre of an arm from its joint angles.
+    """An MLP approximating the tool centre of an arm (Tennis2D's bat position) from its joint
+    angles.
 
     The angles enter scaled to their limits and as their cosines and sines: the map it learns
     is a sum of trigonometric terms, and the features make that a small network's job.
@@ -119,12 +133,12 @@ class LearnedFK(nn.Module):
         """Fit on the arm's own forward kinematics at random poses inside the joint limits.
 
         Returns the fit error in metres on as many held-out random poses: ``mean_error``,
-        ``p95_error`` and ``max_error`` (distance between predicted and true bat centre).
+        ``p95_error`` and ``max_error`` (distance between predicted and true tool centre).
         """
         rng = np.random.default_rng(seed)
         gen = torch.Generator().manual_seed(seed)
         q = self.arm.sample_poses(rng, 2 * n_poses)
-        x = self.arm.bat_position(q)
+        x = self.arm.tool_position(q)
         q_t, x_t = torch.as_tensor(q, dtype=torch.float32), torch.as_tensor(x, dtype=torch.float32)
         train_q, train_x, test_q, test_x = (
             q_t[:n_poses],
