@@ -236,15 +236,29 @@ class ArmSpec:
 
     # --- poses --------------------------------------------------------------------------------
 
+    @property
+    def pose_center(self) -> np.ndarray:
+        """``(n_joints,)`` joint angles of the normalized pose 0: the middle of each range."""
+        lim = self.limits_array
+        return 0.5 * (lim[:, 0] + lim[:, 1])
+
+    @property
+    def pose_half_range(self) -> np.ndarray:
+        """``(n_joints,)`` radians per unit of normalized pose: half of each joint's range."""
+        lim = self.limits_array
+        return 0.5 * (lim[:, 1] - lim[:, 0])
+
     def normalize(self, q: np.ndarray) -> np.ndarray:
         """Map joint angles inside the limits to ``[-1, 1]`` (the pose-control action scale)."""
         lim = self.limits_array
         return 2.0 * (np.asarray(q, dtype=np.float64) - lim[:, 0]) / (lim[:, 1] - lim[:, 0]) - 1.0
 
     def denormalize(self, a: np.ndarray) -> np.ndarray:
-        """Map a normalised pose in ``[-1, 1]`` to joint angles inside the limits."""
-        lim = self.limits_array
-        return lim[:, 0] + (np.asarray(a, dtype=np.float64) + 1.0) * 0.5 * (lim[:, 1] - lim[:, 0])
+        """Map a normalized pose in ``[-1, 1]`` to joint angles inside the limits:
+        ``low + (a + 1) * pose_half_range``, the one numpy form of this map (Tennis2D's step
+        computes it on floats from the same arrays)."""
+        low = self.limits_array[:, 0]
+        return low + (np.asarray(a, dtype=np.float64) + 1.0) * self.pose_half_range
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         """Clip joint angles to the joint limits."""

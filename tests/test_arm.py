@@ -61,6 +61,8 @@ def test_normalize_round_trip_and_limits():
     assert np.all(a >= -1) and np.all(a <= 1)
     np.testing.assert_allclose(arm.denormalize(a), q, atol=1e-12)
     np.testing.assert_allclose(arm.denormalize(np.zeros(5)), arm.limits_array.mean(axis=1))
+    np.testing.assert_array_equal(arm.pose_center, arm.limits_array.mean(axis=1))
+    np.testing.assert_allclose(arm.denormalize(np.ones(5)) - arm.pose_center, arm.pose_half_range)
 
 
 def test_dict_round_trip():

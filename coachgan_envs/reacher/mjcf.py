@@ -199,16 +199,17 @@ def reacher_mjcf(
         "\t</worldbody>",
         "\t<actuator>",
     ]
-    for i, (low, high) in enumerate(arm.joint_limits):
+    mids, halves = arm.pose_center.tolist(), arm.pose_half_range.tolist()
+    for i, (mid, half) in enumerate(zip(mids, halves, strict=True)):
         if control == "torque":
             lines.append(
                 f'\t\t<motor ctrllimited="true" ctrlrange="-1.0 1.0" gear="{_f(max_torque)}" '
                 f'joint="joint{i}"/>'
             )
         else:
-            # force = kp * (mid + half * ctrl - q) - kv * qdot: the control is the normalised
-            # target pose, so step() passes the action through without arithmetic.
-            mid, half = 0.5 * (low + high), 0.5 * (high - low)
+            # force = kp * (mid + half * ctrl - q) - kv * qdot: the control is the normalized
+            # target pose (ArmSpec.denormalize in MuJoCo's affine form), so step() passes the
+            # action through without arithmetic.
             lines.append(
                 f'\t\t<general ctrllimited="true" ctrlrange="-1.0 1.0" joint="joint{i}" '
                 f'gaintype="fixed" gainprm="{_f(kp * half)}" biastype="affine" '

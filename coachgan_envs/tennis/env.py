@@ -233,13 +233,14 @@ class Tennis2DEnv(gym.Env):
         self.condition_slice = (3 * n + 4, 3 * n + 9)
 
         # The per-step arm state is kept in plain Python floats: on arrays of a few joints,
-        # numpy's per-call overhead costs more than the arithmetic (see ``step``).
+        # numpy's per-call overhead costs more than the arithmetic (see ``step``). Pose control
+        # computes ArmSpec.denormalize, low + (u + 1) * half range, on these floats.
         self._limits = self.arm.limits_array
         self._low = self._limits[:, 0].tolist()
         self._high = self._limits[:, 1].tolist()
-        self._half_range = (0.5 * (self._limits[:, 1] - self._limits[:, 0])).tolist()
+        self._half_range = self.arm.pose_half_range.tolist()
         self._max_delta = self.max_joint_speed * self.court.dt
-        self._rest_pose = self._limits.mean(axis=1)  # normalised pose 0: straight up
+        self._rest_pose = self.arm.pose_center  # normalized pose 0: straight up
         self._q: list[float] = self._rest_pose.tolist()
         self._qdot: list[float] = [0.0] * n
         self._n_dynamic = 3 * n + 4  # observation entries that change within an episode
@@ -400,7 +401,7 @@ class Tennis2DEnv(gym.Env):
                 min(hi, max(lo, q + u * m))
                 for q, u, lo, hi in zip(q0, a, self._low, self._high, strict=True)
             ]
-        else:  # towards the target pose, at most max_joint_speed
+        else:  # towards the target pose (ArmSpec.denormalize), at most max_joint_speed
             q1 = [
                 q + min(m, max(-m, lo + (u + 1.0) * half - q))
                 for q, u, lo, half in zip(q0, a, self._low, self._half_range, strict=True)
