@@ -295,3 +295,24 @@ def test_reach_helpers_score_held_poses_and_policies():
     np.testing.assert_array_equal(played.condition, goals[[1, 0, 2, 0, 3]])
     with pytest.raises(ValueError, match="pose-control"):
         reach_with_held_poses(gym.make("PlanarReacher-v0"), q, goals)
+
+
+# --- the expert recipe -----------------------------------------------------------------------
+
+
+def test_reacher_expert_recipe_trains_a_normalised_sac_her_model():
+    from stable_baselines3 import SAC, HerReplayBuffer
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from coachgan_sb3.coachgan.experts import NormalizedPolicy
+    from coachgan_sb3.coachgan.reacher.expert import train_expert
+
+    tiny = {"learning_starts": 100, "batch_size": 16, "policy_kwargs": {"net_arch": [16]}}
+    model = train_expert(150, seed=1, n_links=3, **tiny)
+    assert isinstance(model, SAC) and model.num_timesteps == 150
+    assert isinstance(model.replay_buffer, HerReplayBuffer) and model.gamma == 0.95
+    assert isinstance(model.get_env(), VecNormalize)
+    env = gym.make("PlanarReacherGoal-v0", n_links=3)
+    goals = disc_goals(4, seed=2, radius=env.unwrapped.target_radius)
+    played = reach_with_policy(NormalizedPolicy(model), env, goals)
+    assert len(played) == 4 and played.arm["n_joints"] == 3
