@@ -1,7 +1,8 @@
 """CoachGAN on the planar reachers: a 2-link expert teaches 3-link and 4-link students.
 
 For every seed: train the 2-link expert with SB3 (SAC with hindsight experience replay on
-``PlanarReacherGoal-v0``, torque control, its sparse reward), record its ISV dataset
+``PlanarReacherGoal-v0``, torque control, its sparse reward:
+:mod:`coachgan_sb3.coachgan.reacher.expert`), record its ISV dataset
 (:class:`~coachgan_envs.wrappers.GoalISVRecorder`) on random goals, train the teacher (a
 conditional WGAN-GP on (goal, fingertip at the goal) pairs) and, through
 :class:`~coachgan_sb3.CoachGANStudent` with the analytic fingertip kinematics, a 3-link and a
@@ -27,55 +28,51 @@ lies towards the rim of the goal disc (the arm comes in from outside). On seed 0
 
 Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``. Usage::
 
-    python benchmarks/coachgan_reacher.py --out runs/reacher             # ~6 min a seed
-    python benchmarks/coachgan_reacher.py --out runs/reacher --seeds 2
+    python -m benchmarks.coachgan_reacher --out runs/reacher             # ~6 min a seed
+    python -m benchmarks.coachgan_reacher --out runs/reacher --seeds 2
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
-import platform
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3 import SAC, HerReplayBuffer
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import VecNormalize
 
 import coachgan_envs  # noqa: F401  (registers the reachers)
+from benchmarks.figures import mean_bars, pyplot, save_figure
+from benchmarks.harness import (
+    add_out,
+    add_preset,
+    add_seed_count,
+    aggregate,
+    print_model_table,
+    stats,
+    study_parser,
+    study_payload,
+    timed,
+    write_json,
+)
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.reacher.evaluation import reach_with_held_poses, reach_with_policy
+from coachgan_sb3.coachgan.reacher.expert import (
+    EXPERT_ENV_ID,
+    SAC_HER_KWARGS,
+    VEC_NORMALIZE_KWARGS,
+    train_expert,
+)
 
 EXPERT_LINKS = 2
 STUDENT_LINKS = (3, 4)
 HELD_OUT_SEED = 12_345
-#: The expert's recipe: the SB3 zoo's SAC + HER for FetchReach (sparse reward, gamma 0.95,
-#: tau 0.05, small networks), on joint observations normalised by VecNormalize (the joint
-#: speeds reach tens of rad/s). Normalised, one seed reached 0.58, 0.77 and 0.95 of 200 goals
-#: after 10k, 15k and 20k steps; unnormalised 0.33, 0.44 and 0.77.
-EXPERT_KWARGS: dict[str, Any] = {
-    "replay_buffer_class": HerReplayBuffer,
-    "replay_buffer_kwargs": {"n_sampled_goal": 4, "goal_selection_strategy": "future"},
-    "learning_starts": 1000,
-    "batch_size": 256,
-    "learning_rate": 1e-3,
-    "gamma": 0.95,
-    "tau": 0.05,
-    "policy_kwargs": {"net_arch": [64, 64]},
-}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Preset:
     expert_steps: int
     isv_episodes: int
@@ -92,20 +89,6 @@ PRESETS = {
         expert_steps=20_000, isv_episodes=2000, teacher_steps=1500, student_steps=4000
     ),
 }
-
-
-def timed(fn, *args, **kwargs) -> tuple[Any, float]:
-    start = time.perf_counter()
-    result = fn(*args, **kwargs)
-    return result, time.perf_counter() - start
-
-
-def train_expert(steps: int, seed: int) -> SAC:
-    """The 2-link expert on ``PlanarReacherGoal-v0`` (torque control, sparse reward)."""
-    venv = make_vec_env("PlanarReacherGoal-v0", env_kwargs={"n_links": EXPERT_LINKS}, seed=seed)
-    venv = VecNormalize(venv, norm_obs=True, norm_reward=False, norm_obs_keys=["observation"])
-    model = SAC("MultiInputPolicy", venv, seed=seed, device="cpu", **EXPERT_KWARGS)
-    return model.learn(steps)
 
 
 def disc_goals(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
@@ -144,13 +127,15 @@ def student_scores(
 
 def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
     torch.manual_seed(seed)
-    expert_env = gym.make("PlanarReacherGoal-v0", n_links=EXPERT_LINKS)
+    expert_env = gym.make(EXPERT_ENV_ID, n_links=EXPERT_LINKS)
     radius = expert_env.unwrapped.target_radius
     held = disc_goals(np.random.default_rng(HELD_OUT_SEED), preset.held_out, radius)
     results, seconds, extra = {}, {}, {}
 
     log(f"[seed {seed}] expert: SAC + HER, {preset.expert_steps} steps")
-    model, seconds["expert"] = timed(train_expert, preset.expert_steps, seed)
+    model, seconds["expert"] = timed(
+        train_expert, preset.expert_steps, seed=seed, n_links=EXPERT_LINKS
+    )
     expert = NormalizedPolicy(model)
     played = reach_with_policy(expert, expert_env, held, seed=HELD_OUT_SEED)
     results["expert"] = {
@@ -199,33 +184,19 @@ def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
     return {"results": results, "seconds": seconds, "extra": extra}, figures
 
 
-def stats(values: list[float]) -> dict[str, Any]:
-    arr = np.array(values, dtype=float)
-    return {"mean": float(arr.mean()), "std": float(arr.std()), "per_seed": arr.tolist()}
-
-
-def aggregate(per_seed: list[dict]) -> dict[str, Any]:
-    """Mean, std and per-seed values of every model's scores and training seconds."""
-    out = {}
-    for name in per_seed[0]["results"]:
-        out[name] = {
-            key: stats([s["results"][name][key] for s in per_seed])
-            for key in per_seed[0]["results"][name]
-        }
-        out[name]["train_seconds"] = stats([s["seconds"][name] for s in per_seed])
-    expert = out["expert"]["success"]["mean"]
-    for name in out:
+def summarize(per_seed: list[dict]) -> dict[str, dict]:
+    """:func:`~benchmarks.harness.aggregate` of every score, and each student's success as a
+    fraction of the expert's."""
+    summary = aggregate(per_seed)
+    expert = summary["expert"]["success"]["mean"]
+    for name, row in summary.items():
         if name != "expert":
-            out[name]["success_vs_expert"] = out[name]["success"]["mean"] / expert
-    return out
+            row["success_vs_expert"] = row["success"]["mean"] / expert
+    return summary
 
 
 def make_figure(figs: dict, summary: dict, out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     held, radius = figs["held"], 0.02
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     ax = axes[0]
@@ -262,13 +233,11 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     ax.set_title("Fingertips relative to their goals (circle: 20 mm radius)")
 
     ax = axes[2]
-    names = list(summary)
-    means = [summary[n]["success"]["mean"] for n in names]
-    stds = [summary[n]["success"]["std"] for n in names]
-    ax.bar(range(len(names)), means, yerr=stds, color="0.6", capsize=3)
+    labels = [n.replace("_", "\n") for n in summary]
+    means, stds = mean_bars(ax, summary, "success", labels, color="0.6", capsize=3)
     for i, (m, sd) in enumerate(zip(means, stds, strict=True)):
         ax.text(i, m + sd + 0.02, f"{m:.2f}", ha="center", fontsize=8)
-    ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=7)
+    ax.tick_params(axis="x", labelsize=7)
     ax.set_ylim(0, 1.15)
     ax.set_ylabel("success rate")
     ax.set_title(
@@ -277,17 +246,14 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
         fontsize=9,
     )
     fig.tight_layout()
-    path = out / "coachgan_reacher.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out / "coachgan_reacher.png", dpi=110)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--seeds", type=int, default=1, help="seeds 0 .. N-1")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="default")
+    parser = study_parser(__doc__)
+    add_out(parser)
+    add_seed_count(parser, default=1, help="seeds 0 .. N-1")
+    add_preset(parser, PRESETS, default="default")
     parser.add_argument("--isv", choices=("final", "first"), default="final")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -299,11 +265,8 @@ def main() -> None:
         result, figs = run_seed(seed, preset, args.isv, lambda msg: print(msg, flush=True))
         per_seed.append(result)
         figures = figures or figs
-    summary = aggregate(per_seed)
-    payload = {
-        "command": f"python benchmarks/coachgan_reacher.py --out {args.out} --seeds {args.seeds}"
-        + (f" --preset {args.preset}" if args.preset != "default" else "")
-        + (f" --isv {args.isv}" if args.isv != "final" else ""),
+    summary = summarize(per_seed)
+    settings = {
         "preset": asdict(preset),
         "isv": args.isv,
         "success": {
@@ -312,35 +275,21 @@ def main() -> None:
         },
         "expert_algorithm": {
             "algo": "SAC",
-            "env": "PlanarReacherGoal-v0",
-            "vec_normalize": {"norm_obs_keys": ["observation"]},
-            **EXPERT_KWARGS,
+            "env": EXPERT_ENV_ID,
+            "vec_normalize": VEC_NORMALIZE_KWARGS,
+            **SAC_HER_KWARGS,
         },
-        "machine": {
-            "python": platform.python_version(),
-            "torch_threads": 1,
-            # The CPUs are shared: the timings depend on the other jobs.
-            "load_average_1_5_15_min_at_end": list(os.getloadavg()),
-        },
-        **summary,
-        # The rest of the transfer: recording the expert's episodes, fitting the teacher.
-        "transfer_seconds": {
-            step: stats([s["seconds"][step] for s in per_seed])
-            for step in ("isv_dataset", "teacher")
-        },
-        "per_seed": per_seed,
     }
-    (args.out / "results.json").write_text(json.dumps(payload, indent=2, default=str))
+    # The rest of the transfer: recording the expert's episodes, fitting the teacher.
+    transfer_seconds = {
+        step: stats(s["seconds"][step] for s in per_seed) for step in ("isv_dataset", "teacher")
+    }
+    payload = study_payload(
+        settings, {**summary, "transfer_seconds": transfer_seconds}, per_seed, torch_threads=1
+    )
+    write_json(args.out / "results.json", payload)
     figure = make_figure(figures, summary, args.out)
-
-    expert = summary["expert"]["success"]["mean"]
-    print(f"\n{'model':<26} {'success':>13} {'vs expert':>10} {'train s':>9}")
-    for name, row in summary.items():
-        s, t = row["success"], row["train_seconds"]
-        print(
-            f"{name:<26} {s['mean']:>7.3f}±{s['std']:.3f} {s['mean'] / expert:>10.2f} "
-            f"{t['mean']:>9.1f}"
-        )
+    print_model_table(summary, "success")
     print(f"wrote {args.out / 'results.json'} and {figure}")
 
 

@@ -16,28 +16,35 @@ held, ball flown (paper Figure 11); the balls are then played out for the wall a
 Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
 ``OUT/fig8_solutions.png`` and ``OUT/fig11_interception.png``. Usage::
 
-    python benchmarks/coachgan_transfer.py --out runs/transfer            # small, ~10 min
-    python benchmarks/coachgan_transfer.py --out runs/study --preset full  # 3 seeds, ~50 min
+    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~10 min
+    python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import multiprocessing
-import platform
-import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import BaseCallback
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from benchmarks.callbacks import TimeBudget
+from benchmarks.figures import mean_bars, pyplot, save_figure
+from benchmarks.harness import (
+    add_out,
+    add_preset,
+    add_seed_count,
+    aggregate,
+    print_model_table,
+    study_parser,
+    study_payload,
+    timed,
+    write_json,
+)
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
 from coachgan_envs.tennis.interception import ball_paths
 from coachgan_envs.tennis.solver import solve_bat_pose
@@ -64,7 +71,7 @@ EXPERT_JOINTS = 4
 HELD_OUT_SEED = 12_345
 
 
-@dataclass
+@dataclass(frozen=True)
 class Preset:
     seeds: int
     expert_steps: int
@@ -98,26 +105,6 @@ PRESETS = {
         seeds=3, expert_steps=800_000, isv_episodes=4000, teacher_steps=2000, student_steps=3000
     ),
 }
-
-
-class TimeBudget(BaseCallback):
-    """Stops learning after ``seconds`` of wall-clock time."""
-
-    def __init__(self, seconds: float) -> None:
-        super().__init__()
-        self.seconds = seconds
-
-    def _on_training_start(self) -> None:
-        self.start = time.perf_counter()
-
-    def _on_step(self) -> bool:
-        return time.perf_counter() - self.start < self.seconds
-
-
-def timed(fn, *args, **kwargs) -> tuple[Any, float]:
-    start = time.perf_counter()
-    result = fn(*args, **kwargs)
-    return result, time.perf_counter() - start
 
 
 def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
@@ -306,27 +293,8 @@ def _expert_contact(expert, env: Tennis2DEnv, condition: np.ndarray) -> np.ndarr
     return info.get("bat_position", np.full(2, np.nan))
 
 
-def aggregate(per_seed: list[dict]) -> dict[str, Any]:
-    def stats(values: list[float]) -> dict[str, Any]:
-        arr = np.array(values, dtype=float)
-        return {"mean": float(arr.mean()), "std": float(arr.std()), "per_seed": arr.tolist()}
-
-    out = {}
-    for name in per_seed[0]["results"]:
-        out[name] = {
-            "interception": stats([s["results"][name]["interception"] for s in per_seed]),
-            "train_seconds": stats([s["seconds"].get(name, 0.0) for s in per_seed]),
-            "details": [s["results"][name] for s in per_seed],
-        }
-    return out
-
-
 def make_figures(figs: dict, summary: dict, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     teacher, held = figs["teacher"], figs["held"]
     h = teacher.history
     fig, ax = plt.subplots(figsize=(6, 3.5))
@@ -337,8 +305,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
     ax.legend()
     ax.set_title("Teacher adversarial losses (cf. paper Fig. 6)")
     fig.tight_layout()
-    fig.savefig(out / "fig6_adversarial_losses.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig6_adversarial_losses.png", dpi=120)
 
     court = Court()
     env4 = Tennis2DEnv(n_joints=EXPERT_JOINTS, control="pose")
@@ -361,8 +328,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
         ax.legend(loc="upper right", fontsize=7)
     fig.suptitle("Normalised teacher evaluation of bat positions for two balls (cf. Fig. 7)")
     fig.tight_layout()
-    fig.savefig(out / "fig7_teacher_map.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig7_teacher_map.png", dpi=120)
 
     arm5 = ArmSpec.default(STUDENT_JOINTS)
     c = held[0]
@@ -389,32 +355,27 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
             handle.set_sizes([20])
     ax.set_title("2048 sampled student bat positions for one ball (cf. Fig. 8 and 10)")
     fig.tight_layout()
-    fig.savefig(out / "fig8_solutions.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig8_solutions.png", dpi=120)
 
-    names = list(summary)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
-    means = [summary[n]["interception"]["mean"] for n in names]
-    stds = [summary[n]["interception"]["std"] for n in names]
-    a1.bar(names, means, yerr=stds, color="tab:blue")
+    mean_bars(a1, summary, "interception", color="tab:blue")
     a1.set_ylabel("interception (500 launches)")
     a1.set_ylim(0, 1)
-    a2.bar(names, [summary[n]["train_seconds"]["mean"] for n in names], color="tab:gray")
+    mean_bars(a2, summary, "train_seconds", error_bars=False, color="tab:gray")
     a2.set_ylabel("training time (s)")
     a2.set_yscale("log")
     for ax in (a1, a2):
         ax.tick_params(axis="x", rotation=60, labelsize=7)
     fig.suptitle("Interception performance and training time (cf. Fig. 11)")
     fig.tight_layout()
-    fig.savefig(out / "fig11_interception.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fig11_interception.png", dpi=120)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=Path("runs/transfer"))
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="small")
-    parser.add_argument("--seeds", type=int, help="override the preset's number of seeds")
+    parser = study_parser(__doc__)
+    add_out(parser, default="runs/transfer")
+    add_preset(parser, PRESETS, default="small")
+    add_seed_count(parser, default=None, help="override the preset's number of seeds")
     parser.add_argument(
         "--baselines", action="store_true", help="also run the baselines (the full preset does)"
     )
@@ -423,9 +384,11 @@ def main() -> None:
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
 
     preset = PRESETS[args.preset]
-    if args.seeds is not None:
-        preset.seeds = args.seeds
-    preset.baselines = preset.baselines or args.baselines
+    preset = replace(
+        preset,
+        seeds=preset.seeds if args.seeds is None else args.seeds,
+        baselines=preset.baselines or args.baselines,
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     log_file = (args.out / "log.txt").open("w")
 
@@ -441,24 +404,11 @@ def main() -> None:
             result, figs = run_seed(seed, preset, not args.no_progress, log, args.out, worker)
             per_seed.append(result)
             figures = figures or figs
-    summary = aggregate(per_seed)
-    payload = {
-        "command": f"python benchmarks/coachgan_transfer.py --out {args.out} --preset {args.preset}"
-        + (f" --seeds {args.seeds}" if args.seeds is not None else ""),
-        "preset": asdict(preset),
-        "machine": {"python": platform.python_version(), "torch_threads": 1},
-        **summary,
-        "per_seed": per_seed,
-    }
-    (args.out / "results.json").write_text(json.dumps(payload, indent=2))
+    summary = aggregate(per_seed, metrics=("interception",), details=True)
+    payload = study_payload({"preset": asdict(preset)}, summary, per_seed, torch_threads=1)
+    write_json(args.out / "results.json", payload)
     make_figures(figures, summary, args.out)
-
-    expert = summary["expert"]["interception"]["mean"]
-    print(f"\n{'model':<26} {'interception':>13} {'vs expert':>10} {'train s':>9}")
-    for name, row in summary.items():
-        i, t = row["interception"], row["train_seconds"]
-        ratio = i["mean"] / expert
-        print(f"{name:<26} {i['mean']:>7.3f}±{i['std']:.3f} {ratio:>10.2f} {t['mean']:>9.1f}")
+    print_model_table(summary, "interception")
     print(f"wrote {args.out / 'results.json'} and the figures")
 
 

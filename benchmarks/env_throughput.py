@@ -7,21 +7,19 @@ of Reacher-v5's measured in the same round (goals: Tennis2D at least 1.0, the 2-
 reacher at least 0.9). It also times the batched
 interception check on 500 launches. Usage::
 
-    python benchmarks/env_throughput.py --out benchmarks/results
+    python -m benchmarks.env_throughput --out benchmarks/results
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import coachgan_envs  # noqa: F401  (registers this package's ids)
+from benchmarks.figures import pyplot, save_figure
+from benchmarks.harness import add_out, command_line, machine, print_table, study_parser, write_json
 from coachgan_envs import ArmSpec, LaunchRanges
 from coachgan_envs.tennis.interception import check_interception
 
@@ -63,10 +61,10 @@ def launches_per_second(n_joints: int, n_launches: int = 500, repeats: int = 5) 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--steps", type=int, default=5000, help="steps per env per round")
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
+    add_out(parser, default="benchmarks/results")
     args = parser.parse_args()
 
     envs = {name: gym.make(env_id, **kw) for name, (env_id, kw) in ENVS.items()}
@@ -93,36 +91,28 @@ def main() -> None:
     }
     check = {f"{n}j": launches_per_second(n) for n in (4, 5)}
 
-    print(f"{'env':<28} {'steps/s':>10} {'vs ' + BASELINE:>14}")
-    for name, r in results.items():
-        print(f"{name:<28} {r['steps_per_second']:>10.0f} {r[f'ratio_to_{BASELINE}']:>14.2f}")
+    ratio = f"ratio_to_{BASELINE}"
+    print_table(
+        [("env", "<28"), ("steps/s", ">10.0f"), (f"vs {BASELINE}", ">14.2f")],
+        ((name, r["steps_per_second"], r[ratio]) for name, r in results.items()),
+    )
     for name, rate in check.items():
         print(f"{'interception check ' + name:<28} {rate:>10.0f} launches/s")
 
-    args.out.mkdir(parents=True, exist_ok=True)
     payload = {
-        "command": "python benchmarks/env_throughput.py "
-        + " ".join(f"--{k} {v}" for k, v in vars(args).items()),
-        "machine": {"python": platform.python_version(), "processor": platform.processor()},
+        "command": command_line(),
+        "machine": machine(),
         "envs": results,
         "interception_check_launches_per_second": check,
     }
-    (args.out / "env_throughput.json").write_text(json.dumps(payload, indent=2))
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib missing: no plot")
-    else:
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        names = list(results)
-        ax.barh(names, [results[n]["steps_per_second"] for n in names], color="tab:blue")
-        ax.set_xlabel("env steps per second (median of rounds)")
-        ax.invert_yaxis()
-        fig.tight_layout()
-        fig.savefig(args.out / "env_throughput.png", dpi=120)
+    write_json(args.out / "env_throughput.json", payload)
+    fig, ax = pyplot().subplots(figsize=(8, 4.5))
+    names = list(results)
+    ax.barh(names, [results[n]["steps_per_second"] for n in names], color="tab:blue")
+    ax.set_xlabel("env steps per second (median of rounds)")
+    ax.invert_yaxis()
+    fig.tight_layout()
+    save_figure(fig, args.out / "env_throughput.png", dpi=120)
     print(f"wrote {args.out / 'env_throughput.json'}")
 
 

@@ -9,22 +9,23 @@
 - the critic V(s) against the discounted Monte-Carlo return from s.
 
 A critic far above the Monte-Carlo return on these states means the actor found states where
-V extrapolates high. Same settings as ``mbddpg_vs_ddpg.py`` (on the reachers, with the critic's
-policy correction; turn it off to see V drift)::
+V extrapolates high. Same settings as ``mbddpg_vs_ddpg`` (:mod:`benchmarks.mbddpg_setup`; on the
+reachers, with the critic's policy correction; turn it off to see V drift)::
 
-    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 --steps 8000
-    python benchmarks/mbddpg_diagnostics.py --env Reacher-v5 \
+    python -m benchmarks.mbddpg_diagnostics --env Reacher-v5 --steps 8000
+    python -m benchmarks.mbddpg_diagnostics --env Reacher-v5 \
         --mbddpg-kwargs '{"policy_correction": false}'
 """
 
-import argparse
-import json
+from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import torch as th
-from mbddpg_vs_ddpg import ENVS, make_model
 from stable_baselines3.common.callbacks import BaseCallback
+
+from benchmarks.harness import add_kwargs_option, add_seed, study_parser
+from benchmarks.mbddpg_setup import ENVS, make_model
 
 
 class Diagnostics(BaseCallback):
@@ -80,13 +81,13 @@ class Diagnostics(BaseCallback):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--env", default="Reacher-v5", choices=list(ENVS))
     parser.add_argument("--steps", type=int, default=8000)
     parser.add_argument("--every", type=int, default=1000)
     parser.add_argument("--episodes", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--mbddpg-kwargs", type=json.loads, default={})
+    add_seed(parser)
+    add_kwargs_option(parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings")
     args = parser.parse_args()
 
     th.set_num_threads(1)

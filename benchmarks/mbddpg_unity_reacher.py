@@ -11,7 +11,7 @@ way Unity/Udacity do (:class:`coachgan_envs.reacher.unity.UnityScoreTracker`):
 - *Solved* at episode ``k`` (1-based) when ``k >= 100`` and the mean of episodes ``k-99 .. k``
   is at least 30; ``solved_episode`` is that ``k`` (Udacity's convention counts the same window).
 
-Matched settings (``unity_settings``): every algorithm gets ``mbddpg_vs_ddpg.COMMON`` (learning
+Matched settings (``unity_settings``): every algorithm gets ``mbddpg_setup.COMMON`` (learning
 rate 1e-3, batch 256, tau 0.005, actor/critic ``[400, 300]``, Gaussian action noise 0.1) with the
 changes a 1000-step, 20-arm task calls for: gamma 0.99 (the usual value for Unity's Reacher;
 0.98 in ``mbddpg_vs_ddpg`` suits 50-200-step episodes), a replay buffer of 1e6 transitions (50
@@ -38,43 +38,44 @@ and ``DIR/scores.png`` (each episode's score, its 100-episode moving average and
 30), and prints a line per episode. MuJoCo writes its warnings to ``MUJOCO_LOG.TXT`` in the
 working directory.
 
-Timing:      python benchmarks/mbddpg_unity_reacher.py --arms 20 --max-minutes 2 \
+Timing:      python -m benchmarks.mbddpg_unity_reacher --arms 20 --max-minutes 2 \
                  --algos ModelBasedDDPG --out /tmp/unity_timing
-Benchmark:   nice -n 10 python benchmarks/mbddpg_unity_reacher.py --arms 20 --max-episodes 300 \
+Benchmark:   nice -n 10 python -m benchmarks.mbddpg_unity_reacher --arms 20 --max-episodes 300 \
                  --algos ModelBasedDDPG DDPG --seed 0 --out benchmarks/results/mbddpg_unity_reacher
 """
 
-import argparse
+from __future__ import annotations
+
 import copy
-import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mbddpg_vs_ddpg import (  # noqa: E402
+import coachgan_envs  # noqa: F401  (registers UnityReacher-v0)
+from benchmarks.callbacks import LearningTimer
+from benchmarks.figures import pyplot, save_figure
+from benchmarks.harness import (
+    add_kwargs_option,
+    add_out,
+    add_seed,
+    command_line,
+    study_parser,
+    write_json,
+)
+from benchmarks.mbddpg_setup import (
     ALGORITHMS,
     COMMON,
     REACHER_MBDDPG,
     algorithm_kwargs,
     mbddpg_settings,
-    write_json_atomic,
 )
-
-import coachgan_envs  # noqa: E402, F401  (registers UnityReacher-v0)
-from coachgan_envs.reacher.unity import (  # noqa: E402
-    SOLVED_SCORE,
-    SOLVED_WINDOW,
-    UnityScoreTracker,
-)
+from coachgan_envs.reacher.unity import SOLVED_SCORE, SOLVED_WINDOW, UnityScoreTracker
 
 ENV_ID = "UnityReacher-v0"
 EPISODE_STEPS = 1000  # UnityReacher-v0's registered time limit (Unity's MaxStep 4000 / 4)
@@ -95,7 +96,7 @@ def unity_settings(arms: int) -> dict[str, Any]:
     )
 
 
-class UnityScoreCallback(BaseCallback):
+class UnityScoreCallback(LearningTimer):
     """Feeds every vectorised step's rewards and dones to a :class:`UnityScoreTracker`, prints a
     line per episode, and stops training when solved, after ``max_episodes`` episodes or after
     ``max_seconds`` of wall-clock."""
@@ -111,7 +112,6 @@ class UnityScoreCallback(BaseCallback):
         self.stopped_by = "max_episodes"  # if learn() runs out of timesteps first
         self.start = 0.0
         self._last = 0.0
-        self.learning_start: tuple[int, float] | None = None  # (timesteps, wall time)
 
     def _on_training_start(self) -> None:
         self.start = self._last = time.perf_counter()
@@ -119,18 +119,7 @@ class UnityScoreCallback(BaseCallback):
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
 
-    def seconds_per_step(self) -> float | None:
-        """Wall-clock per vectorised step (one step of every arm, with its updates) since
-        learning started: x 1000 the cost of an episode once warm-up is over."""
-        if self.learning_start is None:
-            return None
-        timesteps, wall = self.learning_start
-        steps = (self.num_timesteps - timesteps) // self.tracker.n_arms
-        return (time.perf_counter() - wall) / steps if steps > 0 else None
-
-    def _on_step(self) -> bool:
-        if self.learning_start is None and self.num_timesteps > self.model.learning_starts:
-            self.learning_start = (self.num_timesteps, time.perf_counter())
+    def _on_timed_step(self) -> bool:
         tracker = self.tracker
         for score in tracker.update(self.locals["rewards"], self.locals["dones"]):
             now = time.perf_counter()
@@ -173,7 +162,8 @@ def run(
     # One vectorised step more than max_episodes needs: the callback stops the run
     model.learn((max_episodes * episode_steps + 1) * arms, callback=callback)
     seconds = callback.elapsed()
-    seconds_per_step = callback.seconds_per_step()
+    # Per vectorised step (one step of every arm, with its updates) once learning started
+    seconds_per_step = callback.seconds_per_step(timesteps_per_step=arms)
     env.close()
     tracker = callback.tracker
     episodes = len(tracker.episode_scores)
@@ -193,14 +183,7 @@ def run(
 
 
 def plot(results: dict[str, dict[str, Any]], path: Path) -> None:
-    import os
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = pyplot().subplots(figsize=(8, 4.5))
     for i, (algo, res) in enumerate(results.items()):
         x = np.arange(1, len(res["episode_scores"]) + 1)
         ax.plot(x, res["episode_scores"], color=f"C{i}", alpha=0.35, label=f"{algo} episode")
@@ -219,18 +202,15 @@ def plot(results: dict[str, dict[str, Any]], path: Path) -> None:
     )
     ax.legend(fontsize=8)
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=100)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--arms", type=int, default=20)
     parser.add_argument("--max-episodes", type=int, default=300)
     parser.add_argument("--algos", nargs="+", default=["ModelBasedDDPG"], choices=list(ALGORITHMS))
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed(parser)
     parser.add_argument(
         "--max-minutes", type=float, default=math.inf, help="wall-clock limit per algorithm"
     )
@@ -240,25 +220,16 @@ def main() -> None:
         default=EPISODE_STEPS,
         help="for smoke tests only: shorter episodes than Unity's 1000 steps",
     )
-    parser.add_argument(
-        "--common-kwargs",
-        type=json.loads,
-        default={},
-        help="JSON overriding the matched settings of every algorithm",
+    add_kwargs_option(
+        parser, "--common-kwargs", help="JSON overriding the matched settings of every algorithm"
     )
-    parser.add_argument(
-        "--mbddpg-kwargs",
-        type=json.loads,
-        default={},
-        help="JSON overriding ModelBasedDDPG's settings",
-    )
-    parser.add_argument("--out", type=Path, required=True, help="directory for the results")
+    add_kwargs_option(parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings")
+    add_out(parser)
     args = parser.parse_args()
     if args.arms < 1 or args.max_episodes < 1 or args.episode_steps < 1:
         parser.error("--arms, --max-episodes and --episode-steps must be >= 1")
 
     th.set_num_threads(1)
-    args.out.mkdir(parents=True, exist_ok=True)
     common = {**unity_settings(args.arms), **args.common_kwargs}
     mbddpg_kwargs = mbddpg_settings(REACHER_MBDDPG, args.mbddpg_kwargs)
     settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
@@ -284,7 +255,7 @@ def main() -> None:
         out = {
             **results,
             "paper": PAPER,
-            "command": sys.argv,
+            "command": command_line(),
             "settings": {
                 "env_id": ENV_ID,
                 "episode_steps": args.episode_steps,
@@ -294,7 +265,7 @@ def main() -> None:
                 "algorithms": {a: settings[a] for a in results},
             },
         }
-        write_json_atomic(args.out / "results.json", out)
+        write_json(args.out / "results.json", out)
         plot(results, args.out / "scores.png")
     print(f"wrote {args.out}/results.json and scores.png")
 

@@ -2,117 +2,50 @@
 
 Every algorithm gets the same learning rate, replay buffer, batch size, warm-up
 (``learning_starts``), discount, polyak coefficient, actor/critic sizes and Gaussian action noise
-(``EnvConfig.common``, overridable with ``--common-kwargs``). DDPG and TD3 make one gradient step
-per env step; ModelBasedDDPG its own number of them plus its model settings (``MBDDPG_KWARGS``,
-changed per env by ``EnvConfig.mbddpg``, overridable with ``--mbddpg-kwargs``), which the
-seconds-per-step ratio prices in. Each run is evaluated every ``--eval-freq`` env steps with
-deterministic actions; ``steps_to_threshold`` is the first evaluation step whose mean return
-reaches the env's threshold, ``seconds_per_step`` the training wall-clock per env step once
-learning has started (evaluation excluded; torch on one thread so the algorithms are timed
-alike).
+(``EnvConfig.common`` in :mod:`benchmarks.mbddpg_setup`, overridable with ``--common-kwargs``).
+DDPG and TD3 make one gradient step per env step; ModelBasedDDPG its own number of them plus its
+model settings (``MBDDPG_KWARGS``, changed per env by ``EnvConfig.mbddpg``, overridable with
+``--mbddpg-kwargs``), which the seconds-per-step ratio prices in. Each run is evaluated every
+``--eval-freq`` env steps with deterministic actions; ``steps_to_threshold`` is the first
+evaluation step whose mean return reaches the env's threshold, ``seconds_per_step`` the training
+wall-clock per env step once learning has started (evaluation excluded; torch on one thread so
+the algorithms are timed alike).
 
 Writes ``DIR/results.json`` shaped ``{env_id: {algorithm: {"steps_to_threshold": [per seed, null if
 never], "seconds_per_step": [per seed]}}}``, ``DIR/curves.json`` (the evaluations) and
 ``DIR/learning_curves.png``, and prints a table with the ratios to DDPG.
 
-Smoke run:   python benchmarks/mbddpg_vs_ddpg.py --envs Pendulum-v1 --seeds 0 --steps 3000
-Benchmark:   python benchmarks/mbddpg_vs_ddpg.py --envs Pendulum-v1 Reacher-v5 \
+Smoke run:   python -m benchmarks.mbddpg_vs_ddpg --envs Pendulum-v1 --seeds 0 --steps 3000
+Benchmark:   python -m benchmarks.mbddpg_vs_ddpg --envs Pendulum-v1 Reacher-v5 \
                  PlanarReacher-v0-3links --seeds 0 1 2 --out benchmarks/results/mbddpg_vs_ddpg
 
-To add an environment, add an ``EnvConfig`` to ``ENVS``; ``--envs`` then accepts its name.
+To add an environment, add an ``EnvConfig`` to ``mbddpg_setup.ENVS``; ``--envs`` then accepts
+its name.
 """
 
-import argparse
-import copy
-import json
-import os
-import sys
-import tempfile
+from __future__ import annotations
+
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3 import DDPG, TD3
-from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.noise import NormalActionNoise
 
-import coachgan_envs  # noqa: F401  (registers this package's ids)
-from coachgan_sb3.mbddpg import ModelBasedDDPG
-
-
-@dataclass
-class EnvConfig:
-    """One benchmark environment: its success threshold and the matched hyperparameters."""
-
-    threshold: float  # mean return of a deterministic evaluation
-    steps: int  # default training budget per run
-    common: dict[str, Any] = field(default_factory=dict)  # given to every algorithm
-    action_noise_std: float = 0.1
-    make_kwargs: dict[str, Any] = field(default_factory=dict)  # for gym.make
-    gym_id: str | None = None  # the registered id, where the benchmark's name is not it
-    mbddpg: dict[str, Any] = field(default_factory=dict)  # this env's MBDDPG_KWARGS changes
-
-
-COMMON = dict(
-    learning_rate=1e-3,
-    buffer_size=200_000,
-    learning_starts=300,
-    batch_size=256,
-    tau=0.005,
-    train_freq=1,
-    gradient_steps=1,
-    policy_kwargs=dict(net_arch=[400, 300]),
+from benchmarks.callbacks import LearningTimer
+from benchmarks.figures import pyplot, save_figure
+from benchmarks.harness import (
+    add_kwargs_option,
+    command_line,
+    print_table,
+    study_parser,
+    write_json,
 )
-
-# On the reachers: one actor-critic update per env step, the models updated at each, and the
-# critic's target corrected to the actor's action (without it V does not follow the actor's
-# returns and ModelBasedDDPG never reaches -5; see RESULTS.md)
-REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1, policy_correction=True)
-
-ENVS: dict[str, EnvConfig] = {
-    # rl-baselines3-zoo's Pendulum settings (gamma 0.98, noise 0.1), with a shorter warm-up
-    "Pendulum-v1": EnvConfig(threshold=-200.0, steps=20_000, common=dict(COMMON, gamma=0.98)),
-    "Reacher-v5": EnvConfig(
-        threshold=-5.0, steps=50_000, common=dict(COMMON, gamma=0.98), mbddpg=REACHER_MBDDPG
-    ),
-    # This package's reacher with two links is Reacher-v5 (bit for bit); with three it has the
-    # same reward and 0.2 m of arm, one more joint to coordinate and one more torque to pay for.
-    "PlanarReacher-v0-3links": EnvConfig(
-        threshold=-5.0,
-        steps=50_000,
-        common=dict(COMMON, gamma=0.98),
-        make_kwargs=dict(n_links=3),
-        gym_id="PlanarReacher-v0",
-        mbddpg=REACHER_MBDDPG,
-    ),
-}
-
-# ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
-# env step, G/r/D_m updated every other env step, 300 model updates before the first actor
-# update. ``EnvConfig.mbddpg`` changes them per env.
-MBDDPG_KWARGS: dict[str, Any] = dict(
-    gradient_steps=2,
-    model_train_freq=4,
-    model_warmup_steps=300,
-    adversarial_weight=0.1,
-    transition_critic_steps=1,
-    policy_kwargs=dict(model_net_arch=[128, 128]),
-)
-
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
-    "ModelBasedDDPG": ModelBasedDDPG,
-    "DDPG": DDPG,
-    "TD3": TD3,
-}
+from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, make_env, make_model, mbddpg_settings
 
 
-class EvalRecorder(BaseCallback):
+class EvalRecorder(LearningTimer):
     """Deterministic evaluation every ``eval_freq`` env steps; times training without it."""
 
     def __init__(
@@ -125,12 +58,8 @@ class EvalRecorder(BaseCallback):
         self.threshold = threshold
         self.stop = stop
         self.curve: list[tuple[int, float]] = []
-        self.learning_start: tuple[int, float] | None = None  # (step, wall time)
-        self.eval_seconds = 0.0  # spent evaluating since learning_start
 
-    def _on_step(self) -> bool:
-        if self.learning_start is None and self.num_timesteps > self.model.learning_starts:
-            self.learning_start = (self.num_timesteps, time.perf_counter())
+    def _on_timed_step(self) -> bool:
         if self.num_timesteps % self.eval_freq != 0:
             return True
         start = time.perf_counter()
@@ -138,54 +67,9 @@ class EvalRecorder(BaseCallback):
             self.model, self.eval_env, n_eval_episodes=self.n_episodes, deterministic=True
         )
         if self.learning_start is not None:
-            self.eval_seconds += time.perf_counter() - start
+            self.excluded_seconds += time.perf_counter() - start
         self.curve.append((self.num_timesteps, float(mean_return)))
         return not (self.stop and mean_return >= self.threshold)
-
-    def seconds_per_step(self) -> float | None:
-        if self.learning_start is None:
-            return None
-        step, wall = self.learning_start
-        steps = self.num_timesteps - step
-        return (time.perf_counter() - wall - self.eval_seconds) / steps if steps > 0 else None
-
-
-def algorithm_kwargs(
-    algo: str, common: dict[str, Any], mbddpg_kwargs: dict[str, Any]
-) -> dict[str, Any]:
-    """``common`` (the matched settings) plus, for ModelBasedDDPG, its own settings."""
-    kwargs = copy.deepcopy(common)
-    if algo == "ModelBasedDDPG":
-        own = copy.deepcopy(mbddpg_kwargs)
-        # Model networks are added to the matched actor/critic sizes, not put in their place
-        policy_kwargs = {**kwargs.get("policy_kwargs", {}), **own.pop("policy_kwargs", {})}
-        kwargs.update(own, policy_kwargs=policy_kwargs)
-    return kwargs
-
-
-def mbddpg_settings(env_changes: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """ModelBasedDDPG's settings on an env: ``MBDDPG_KWARGS``, the env's changes
-    (``EnvConfig.mbddpg``), then ``overrides`` (``--mbddpg-kwargs``)."""
-    return {**MBDDPG_KWARGS, **env_changes, **overrides}
-
-
-def make_model(
-    env_id: str,
-    algo: str,
-    seed: int,
-    common_kwargs: dict[str, Any],
-    mbddpg_kwargs: dict[str, Any],
-) -> BaseAlgorithm:
-    """``algo`` on one ``env_id`` env with the matched settings and Gaussian action noise
-    (``mbddpg_kwargs``: the ``--mbddpg-kwargs`` overrides of :func:`mbddpg_settings`)."""
-    config = ENVS[env_id]
-    env = make_vec_env(config.gym_id or env_id, n_envs=1, seed=seed, env_kwargs=config.make_kwargs)
-    n_actions = env.action_space.shape[0]
-    noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    kwargs = algorithm_kwargs(
-        algo, {**config.common, **common_kwargs}, mbddpg_settings(config.mbddpg, mbddpg_kwargs)
-    )
-    return ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
 
 
 def run(
@@ -199,14 +83,13 @@ def run(
     common_kwargs: dict[str, Any],
     mbddpg_kwargs: dict[str, Any],
 ) -> dict[str, Any]:
-    config = ENVS[env_id]
+    threshold = ENVS[env_id].threshold
     model = make_model(env_id, algo, seed, common_kwargs, mbddpg_kwargs)
-    eval_env = make_vec_env(
-        config.gym_id or env_id, n_envs=1, seed=seed + 10_000, env_kwargs=config.make_kwargs
+    recorder = EvalRecorder(
+        make_env(env_id, seed + 10_000), eval_freq, eval_episodes, threshold, stop
     )
-    recorder = EvalRecorder(eval_env, eval_freq, eval_episodes, config.threshold, stop)
     model.learn(steps, callback=recorder)
-    reached = [s for s, ret in recorder.curve if ret >= config.threshold]
+    reached = [s for s, ret in recorder.curve if ret >= threshold]
     return {
         "steps_to_threshold": reached[0] if reached else None,
         "seconds_per_step": recorder.seconds_per_step(),
@@ -214,18 +97,8 @@ def run(
     }
 
 
-def write_json_atomic(path: Path, data: Any) -> None:
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as f:
-        json.dump(data, f, indent=2)
-    os.replace(f.name, path)
-
-
 def plot(curves: dict[str, dict[str, list]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(curves), figsize=(6 * len(curves), 4), squeeze=False)
     for ax, (env_id, per_algo) in zip(axes[0], curves.items(), strict=True):
         for algo, runs in per_algo.items():
@@ -238,9 +111,7 @@ def plot(curves: dict[str, dict[str, list]], path: Path) -> None:
         ax.set(title=env_id, xlabel="env steps", ylabel="deterministic eval return")
         ax.legend()
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=100)
 
 
 def summarize(results: dict[str, dict[str, dict[str, list]]]) -> None:
@@ -248,26 +119,32 @@ def summarize(results: dict[str, dict[str, dict[str, list]]]) -> None:
         known = [v for v in values if v is not None]
         return float(np.median(known)) if known and len(known) == len(values) else None
 
-    header = ("env", "algorithm", "steps to threshold", "s/step", "steps/DDPG", "time/DDPG")
-    print("{:<26}{:<16}{:<28}{:>9}{:>12}{:>11}".format(*header))
-    for env_id, per_algo in results.items():
-        ddpg = per_algo.get("DDPG")
-        for algo, res in per_algo.items():
-            steps, sps = median(res["steps_to_threshold"]), median(res["seconds_per_step"])
-            ratios = []
-            for key, value in (("steps_to_threshold", steps), ("seconds_per_step", sps)):
-                base = median(ddpg[key]) if ddpg else None
-                ratios.append(f"{value / base:.2f}" if value and base else "n/a")
-            sps_text = f"{sps:.4f}" if sps else "n/a"
-            print(
-                f"{env_id:<26}{algo:<16}{str(res['steps_to_threshold']):<28}"
-                f"{sps_text:>9}{ratios[0]:>12}{ratios[1]:>11}"
-            )
+    def rows():
+        for env_id, per_algo in results.items():
+            ddpg = per_algo.get("DDPG")
+            for algo, res in per_algo.items():
+                steps, sps = median(res["steps_to_threshold"]), median(res["seconds_per_step"])
+                ratios = []
+                for key, value in (("steps_to_threshold", steps), ("seconds_per_step", sps)):
+                    base = median(ddpg[key]) if ddpg else None
+                    ratios.append(f"{value / base:.2f}" if value and base else "n/a")
+                sps_text = f"{sps:.4f}" if sps else "n/a"
+                yield env_id, algo, str(res["steps_to_threshold"]), sps_text, *ratios
+
+    columns = [
+        ("env", "<25"),
+        ("algorithm", "<15"),
+        ("steps to threshold", "<27"),
+        ("s/step", ">9"),
+        ("steps/DDPG", ">11"),
+        ("time/DDPG", ">10"),
+    ]
+    print_table(columns, rows())
     print("(ratios use the medians over seeds; n/a where a seed never reached the threshold)")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--envs", nargs="+", default=list(ENVS), choices=list(ENVS))
     parser.add_argument("--algos", nargs="+", default=list(ALGORITHMS), choices=list(ALGORITHMS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
@@ -279,18 +156,15 @@ def main() -> None:
         action="store_true",
         help="end a run at its first evaluation reaching the threshold (saves time; cuts curves)",
     )
-    parser.add_argument(
+    add_kwargs_option(
+        parser,
         "--common-kwargs",
-        type=json.loads,
-        default={},
         help="JSON overriding the matched settings of every algorithm, e.g. '{\"gamma\": 0.99}'",
     )
-    parser.add_argument(
-        "--mbddpg-kwargs",
-        type=json.loads,
-        default={},
-        help="JSON overriding ModelBasedDDPG's settings on every env",
+    add_kwargs_option(
+        parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings on every env"
     )
+    # Optional: without it the run only prints
     parser.add_argument("--out", type=Path, help="directory for results.json and the plots")
     args = parser.parse_args()
 
@@ -343,12 +217,11 @@ def write_outputs(
     common_kwargs: dict[str, Any],
     mbddpg_kwargs: dict[str, dict[str, Any]],
 ) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "results.json", results)
-    write_json_atomic(
+    write_json(out / "results.json", results)
+    write_json(
         out / "curves.json",
         {
-            "command": sys.argv,
+            "command": command_line(),
             "common_kwargs": common_kwargs,
             "mbddpg_kwargs": mbddpg_kwargs,  # per env
             "curves": curves,

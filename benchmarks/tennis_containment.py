@@ -7,21 +7,19 @@ is past one of them has left the court. Reported per setting: episodes, episodes
 ball was ever outside the court, and how the episodes ended (``info["terminated_by"]`` or
 truncated). Usage::
 
-    python benchmarks/tennis_containment.py --steps 100000 --out benchmarks/results
+    python -m benchmarks.tennis_containment --steps 100000 --out benchmarks/results
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from collections import Counter
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from benchmarks.harness import add_out, add_seed, args_record, print_table, study_parser, write_json
 
 SETTINGS = {
     "velocity, 4 joints": {"control": "velocity"},
@@ -73,26 +71,34 @@ def measure(kwargs: dict, n_steps: int, seed: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--steps", type=int, default=100_000, help="env steps per setting")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("runs/containment"))
+    add_seed(parser)
+    add_out(parser, default="runs/containment")
     args = parser.parse_args()
 
     rows = {name: measure(kwargs, args.steps, args.seed) for name, kwargs in SETTINGS.items()}
-    print(f"{'setting':<32} {'episodes':>8} {'left court':>10} {'max speed':>10}  ends")
-    for name, r in rows.items():
-        ends = ", ".join(f"{k} {v}" for k, v in sorted(r["ends"].items()))
-        print(
-            f"{name:<32} {r['episodes']:>8} {r['ball_left_court']:>10} "
-            f"{r['max_ball_speed']:>9.1f}  {ends}"
-        )
-    args.out.mkdir(parents=True, exist_ok=True)
-    out = args.out / "containment.json"
-    payload = {"args": vars(args) | {"out": str(args.out)}, "results": rows}
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(payload, indent=2))
-    tmp.replace(out)
+    print_table(
+        [
+            ("setting", "<32"),
+            ("episodes", ">8"),
+            ("left court", ">10"),
+            ("max speed", ">10.1f"),
+            ("ends", ""),
+        ],
+        (
+            (
+                name,
+                r["episodes"],
+                r["ball_left_court"],
+                r["max_ball_speed"],
+                ", ".join(f"{k} {v}" for k, v in sorted(r["ends"].items())),
+            )
+            for name, r in rows.items()
+        ),
+    )
+    payload = {"args": args_record(args), "results": rows}
+    out = write_json(args.out / "containment.json", payload)
     print(f"wrote {out}")
 
 

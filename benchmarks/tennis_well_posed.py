@@ -9,18 +9,16 @@
 A well-posed task has the first near 1 (the task is solvable) and the second small (a policy
 must look at the ball). Usage::
 
-    python benchmarks/tennis_well_posed.py --launches 1000 --out runs/well_posed
+    python -m benchmarks.tennis_well_posed --launches 1000 --out runs/well_posed
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks.harness import add_out, add_seed, args_record, print_table, study_parser, write_json
 from coachgan_envs import ArmSpec, Court, LaunchRanges
 from coachgan_envs.tennis.interception import fixed_pose_rates
 from coachgan_envs.tennis.solver import find_intercepting_poses
@@ -48,26 +46,26 @@ def measure(n_joints: int, n_launches: int, n_random: int, seed: int) -> dict[st
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--launches", type=int, default=1000)
     parser.add_argument("--random-poses", type=int, default=500)
     parser.add_argument("--joints", type=int, nargs="+", default=[3, 4, 5, 6])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("runs/well_posed"))
+    add_seed(parser)
+    add_out(parser, default="runs/well_posed")
     args = parser.parse_args()
 
     rows = [measure(n, args.launches, args.random_poses, args.seed) for n in args.joints]
-    print(f"{'joints':>6} {'interceptable':>14} {'best fixed (search)':>20} {'(held out)':>11}")
-    for r in rows:
-        print(
-            f"{r['n_joints']:>6} {r['interceptable']:>14.3f} {r['best_fixed_pose_search']:>20.3f} "
-            f"{r['best_fixed_pose_held_out']:>11.3f}"
-        )
-    args.out.mkdir(parents=True, exist_ok=True)
-    out = args.out / "well_posed.json"
-    out.write_text(
-        json.dumps({"args": vars(args) | {"out": str(args.out)}, "results": rows}, indent=2)
+    keys = ("n_joints", "interceptable", "best_fixed_pose_search", "best_fixed_pose_held_out")
+    print_table(
+        [
+            ("joints", ">6"),
+            ("interceptable", ">14.3f"),
+            ("best fixed (search)", ">20.3f"),
+            ("(held out)", ">11.3f"),
+        ],
+        ([r[k] for k in keys] for r in rows),
     )
+    out = write_json(args.out / "well_posed.json", {"args": args_record(args), "results": rows})
     print(f"wrote {out}")
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import gymnasium as gym
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+#: The repository root, where ``python -m benchmarks.<name>`` runs.
+ROOT = Path(__file__).resolve().parents[1]
 
 
 class StepCounter(gym.Wrapper):
@@ -22,12 +23,13 @@ class StepCounter(gym.Wrapper):
         return self.env.step(action)
 
 
-def run_benchmark(script: str, out: Path, *args: str) -> dict:
-    """Run ``benchmarks/<script> --out out *args`` (failing on a non-zero exit) and return the
-    ``results.json`` it wrote."""
+def run_benchmark(name: str, out: Path, *args: str) -> dict:
+    """Run ``python -m benchmarks.<name> --out out *args`` from the repository root (failing on
+    a non-zero exit) and return the ``results.json`` it wrote."""
     subprocess.run(
-        [sys.executable, str(BENCHMARKS / script), "--out", str(out), *args],
+        [sys.executable, "-m", f"benchmarks.{name}", "--out", str(out), *args],
         check=True,
         capture_output=True,
+        cwd=ROOT,
     )
     return json.loads((out / "results.json").read_text())

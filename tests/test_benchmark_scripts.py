@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 import pytest
-from helpers import BENCHMARKS, run_benchmark
+from helpers import ROOT, run_benchmark
 
 MODELS = (
     "expert",
@@ -19,7 +19,7 @@ MODELS = (
 
 @pytest.mark.slow
 def test_coachgan_transfer_smoke(tmp_path):
-    results = run_benchmark("coachgan_transfer.py", tmp_path, "--preset", "smoke", "--no-progress")
+    results = run_benchmark("coachgan_transfer", tmp_path, "--preset", "smoke", "--no-progress")
     for name in MODELS:
         for key in ("interception", "train_seconds"):
             stats = results[name][key]
@@ -38,7 +38,7 @@ def test_coachgan_transfer_smoke(tmp_path):
 @pytest.mark.slow
 def test_coachgan_reacher_smoke(tmp_path):
     # A barely trained expert ends few episodes at the goal, but passes some: --isv first
-    results = run_benchmark("coachgan_reacher.py", tmp_path, "--preset", "smoke", "--isv", "first")
+    results = run_benchmark("coachgan_reacher", tmp_path, "--preset", "smoke", "--isv", "first")
     for name in (
         "expert",
         "untrained_student_3_links",
@@ -58,9 +58,8 @@ def test_coachgan_reacher_smoke(tmp_path):
 
 
 def test_tennis_containment_counts_no_ball_outside(tmp_path):
-    script = BENCHMARKS / "tennis_containment.py"
-    args = [sys.executable, str(script), "--steps", "400", "--out", str(tmp_path)]
-    subprocess.run(args, check=True, capture_output=True)
+    args = ["-m", "benchmarks.tennis_containment", "--steps", "400", "--out", str(tmp_path)]
+    subprocess.run([sys.executable, *args], check=True, capture_output=True, cwd=ROOT)
     rows = json.loads((tmp_path / "containment.json").read_text())["results"]
     assert len(rows) == 8
     for row in rows.values():

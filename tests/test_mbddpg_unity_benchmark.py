@@ -1,14 +1,13 @@
-"""benchmarks/mbddpg_unity_reacher.py runs end to end on tiny settings and writes what it
+"""benchmarks.mbddpg_unity_reacher runs end to end on tiny settings and writes what it
 promises; its callback stops at solved, max episodes and max minutes (slow)."""
 
 import json
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import BENCHMARKS, run_benchmark
+from helpers import run_benchmark
 
 # Tiny networks, buffer and warm-up, and 50-step episodes: seconds, not hours
 TINY = [
@@ -44,7 +43,7 @@ KEYS = {
 
 
 def run_script(out: Path, *args: str) -> dict:
-    return run_benchmark("mbddpg_unity_reacher.py", out, *TINY, *args)
+    return run_benchmark("mbddpg_unity_reacher", out, *TINY, *args)
 
 
 @pytest.mark.slow
@@ -78,8 +77,7 @@ def test_mbddpg_unity_reacher_smoke(tmp_path):
 
 @pytest.mark.slow
 def test_unity_score_callback_stops_when_solved():
-    sys.path.insert(0, str(BENCHMARKS))
-    from mbddpg_unity_reacher import UnityScoreCallback
+    from benchmarks.mbddpg_unity_reacher import UnityScoreCallback
 
     callback = UnityScoreCallback(arms=2, max_episodes=1000, max_seconds=3600.0, label="test")
     callback.model = SimpleNamespace(learning_starts=0)

@@ -1,4 +1,4 @@
-"""benchmarks/mbddpg_vs_ddpg.py runs on tiny settings, on this package's 3-link reacher, and
+"""benchmarks.mbddpg_vs_ddpg runs on tiny settings, on this package's 3-link reacher, and
 writes the results the issue asks for."""
 
 import json
@@ -15,7 +15,7 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
     }
     mbddpg = {"model_warmup_steps": 5, "policy_kwargs": {"model_net_arch": [16]}}
     results = run_benchmark(
-        "mbddpg_vs_ddpg.py",
+        "mbddpg_vs_ddpg",
         tmp_path,
         "--envs",
         "PlanarReacher-v0-3links",

@@ -1,0 +1,198 @@
+"""What the benchmark studies share: timing, aggregation over seeds, the results file, the
+printed table, the common command-line options and atomic JSON writes.
+
+Torch-free, so the env benchmarks do not pay for it; figures are in :mod:`benchmarks.figures`,
+the SB3 callbacks in :mod:`benchmarks.callbacks`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import shlex
+import sys
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from coachgan_envs.atomic import atomic_write
+
+R = TypeVar("R")
+
+# --- timing and aggregation ---------------------------------------------------------------
+
+
+def timed(fn: Callable[..., R], *args: Any, **kwargs: Any) -> tuple[R, float]:
+    """``fn(*args, **kwargs)`` and the wall-clock seconds it took."""
+    start = time.perf_counter()
+    result = fn(*args, **kwargs)
+    return result, time.perf_counter() - start
+
+
+def stats(values: Iterable[float]) -> dict[str, Any]:
+    """Mean, (population) standard deviation and the values, one per seed."""
+    arr = np.array(list(values), dtype=float)
+    return {"mean": float(arr.mean()), "std": float(arr.std()), "per_seed": arr.tolist()}
+
+
+def aggregate(
+    per_seed: Sequence[Mapping[str, Any]],
+    metrics: Sequence[str] | None = None,
+    details: bool = False,
+) -> dict[str, dict[str, Any]]:
+    """The summary of a study over seeds, one entry per model.
+
+    Args:
+        per_seed: One dict per seed with ``"results"`` (``{model: {metric: value}}``) and
+            ``"seconds"`` (``{model: training seconds}``, 0 for a model without an entry).
+        metrics: The metrics to summarise; default every metric of a model.
+        details: Also keep every seed's results of a model, under ``"details"``.
+
+    Returns:
+        ``{model: {metric: stats, "train_seconds": stats[, "details": [per seed]]}}``.
+    """
+    summary = {}
+    for name, first in per_seed[0]["results"].items():
+        row = {
+            key: stats(seed["results"][name][key] for seed in per_seed)
+            for key in (metrics or first)
+        }
+        row["train_seconds"] = stats(seed["seconds"].get(name, 0.0) for seed in per_seed)
+        if details:
+            row["details"] = [seed["results"][name] for seed in per_seed]
+        summary[name] = row
+    return summary
+
+
+# --- the results file ---------------------------------------------------------------------
+
+
+def command_line() -> str:
+    """The command that runs this benchmark again: ``python -m benchmarks.<name> <args>``."""
+    module = sys.modules["__main__"].__spec__.name
+    return shlex.join(["python", "-m", module, *sys.argv[1:]])
+
+
+def args_record(args: argparse.Namespace) -> dict[str, Any]:
+    """The parsed arguments as JSON values (paths as strings)."""
+    return {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
+
+
+def machine(**extra: Any) -> dict[str, Any]:
+    """Where the numbers were measured; the CPUs are shared, so the load at the end too."""
+    return {
+        "python": platform.python_version(),
+        "processor": platform.processor(),
+        "load_average_1_5_15_min_at_end": list(os.getloadavg()),
+        **extra,
+    }
+
+
+def study_payload(
+    settings: Mapping[str, Any],
+    summary: Mapping[str, Any],
+    per_seed: Sequence[Mapping[str, Any]],
+    **machine_extra: Any,
+) -> dict[str, Any]:
+    """The results file of a study over seeds: its command, ``settings``, the machine, the
+    ``summary`` (:func:`aggregate`'s, plus anything else summed over the seeds) and every
+    seed's own results under ``"per_seed"``."""
+    return {
+        "command": command_line(),
+        **settings,
+        "machine": machine(**machine_extra),
+        **summary,
+        "per_seed": list(per_seed),
+    }
+
+
+def write_json(path: Path, data: Any) -> Path:
+    """Write ``data`` as indented JSON to ``path`` atomically (what JSON cannot hold, such as a
+    class in a settings dict, as its ``str``)."""
+    with atomic_write(path) as f:
+        f.write(json.dumps(data, indent=2, default=str).encode())
+    return path
+
+
+# --- the printed table --------------------------------------------------------------------
+
+_ALIGN_AND_WIDTH = re.compile(r"[<>^]?\d*")
+
+
+def print_table(columns: Sequence[tuple[str, str]], rows: Iterable[Sequence[Any]]) -> None:
+    """Print a header line and one line per row.
+
+    Args:
+        columns: ``(header, format spec)`` per column, e.g. ``("model", "<26")`` or
+            ``("s/step", ">9.4f")``; the header takes the spec's alignment and width. A cell
+            that may be text (``"n/a"``) is passed formatted, under a spec without a type.
+        rows: The cells of each line.
+    """
+    header = [format(h, _ALIGN_AND_WIDTH.match(spec)[0]) for h, spec in columns]
+    print(" ".join(header))
+    for row in rows:
+        print(" ".join(format(cell, spec) for cell, (_, spec) in zip(row, columns, strict=True)))
+
+
+def print_model_table(summary: Mapping[str, Mapping[str, Any]], metric: str) -> None:
+    """The studies' table: per model, ``metric``'s mean ± std over the seeds, the ratio of its
+    mean to the expert's and the mean training seconds."""
+    expert = summary["expert"][metric]["mean"]
+    print()
+    print_table(
+        [("model", "<26"), (metric, ">13"), ("vs expert", ">10.2f"), ("train s", ">9.1f")],
+        (
+            (
+                name,
+                f"{row[metric]['mean']:.3f}±{row[metric]['std']:.3f}",
+                row[metric]["mean"] / expert,
+                row["train_seconds"]["mean"],
+            )
+            for name, row in summary.items()
+        ),
+    )
+
+
+# --- command-line options -----------------------------------------------------------------
+
+
+def study_parser(doc: str) -> argparse.ArgumentParser:
+    """A parser described by the first line of the script's docstring ``doc``."""
+    return argparse.ArgumentParser(description=doc.splitlines()[0])
+
+
+def add_out(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """``--out DIR``, the folder for the results: ``default``, required where there is none."""
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None if default is None else Path(default),
+        required=default is None,
+        help="folder for the results",
+    )
+
+
+def add_seed(parser: argparse.ArgumentParser) -> None:
+    """``--seed N`` (default 0)."""
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def add_seed_count(parser: argparse.ArgumentParser, default: int | None, help: str) -> None:
+    """``--seeds N``: run seeds 0 .. N-1."""
+    parser.add_argument("--seeds", type=int, default=default, help=help)
+
+
+def add_preset(parser: argparse.ArgumentParser, presets: Mapping[str, Any], default: str) -> None:
+    """``--preset NAME``, one of ``presets``."""
+    parser.add_argument("--preset", choices=sorted(presets), default=default)
+
+
+def add_kwargs_option(parser: argparse.ArgumentParser, flag: str, help: str) -> None:
+    """``flag`` taking a JSON object of keyword arguments (default ``{}``)."""
+    parser.add_argument(flag, type=json.loads, default={}, help=help)
