@@ -307,7 +307,12 @@ def test_reacher_expert_recipe_trains_a_normalised_sac_her_model():
     from coachgan_sb3.coachgan.experts import NormalizedPolicy
     from coachgan_sb3.coachgan.reacher.expert import train_expert
 
-    tiny = {"learning_starts": 100, "batch_size": 16, "policy_kwargs": {"net_arch": [16]}}
+    tiny = {
+        "buffer_size": 1000,  # the default million transitions take seconds to allocate
+        "learning_starts": 100,
+        "batch_size": 16,
+        "policy_kwargs": {"net_arch": [16]},
+    }
     model = train_expert(150, seed=1, n_links=3, **tiny)
     assert isinstance(model, SAC) and model.num_timesteps == 150
     assert isinstance(model.replay_buffer, HerReplayBuffer) and model.gamma == 0.95
