@@ -43,7 +43,9 @@ def test_forward_kinematics_keeps_any_batch_shape():
     q = arm.sample_poses(np.random.default_rng(0), 12).reshape(3, 4, 4)
     kin = arm.forward_kinematics(q)
     assert kin.joints.shape == (3, 4, 5, 2)
-    np.testing.assert_array_equal(kin.tool_center[1, 2], arm.forward_kinematics(q[1, 2]).tool_center)
+    np.testing.assert_array_equal(
+        kin.tool_center[1, 2], arm.forward_kinematics(q[1, 2]).tool_center
+    )
 
 
 def test_straight_up_pose_reaches_total_length():

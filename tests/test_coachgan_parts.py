@@ -206,9 +206,7 @@ def test_analytic_fk_takes_the_old_point_names():
     """Points named before the arm's tool had a name: deprecated in code, silent in files."""
     arm = ArmSpec.default(3)
     q = torch.as_tensor(arm.sample_poses(np.random.default_rng(0), 8))
-    old_arm = {
-        ("bat" + k[4:] if k.startswith("tool_") else k): v for k, v in arm.to_dict().items()
-    }
+    old_arm = {("bat" + k[4:] if k.startswith("tool_") else k): v for k, v in arm.to_dict().items()}
     for old, new in (("bat_center", "tool_center"), ("bat_tip", "tool_tip")):
         with pytest.warns(DeprecationWarning, match=f"point='{old}'.*deprecated.*'{new}'"):
             fk = AnalyticFK(arm, point=old)

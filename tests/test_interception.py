@@ -4,8 +4,13 @@ import numpy as np
 import pymunk
 import pytest
 
-from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
-from coachgan_envs.tennis.interception import ball_paths, check_interception, fixed_pose_rates
+from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv, max_episode_steps
+from coachgan_envs.tennis.interception import (
+    ball_paths,
+    check_interception,
+    fixed_pose_rates,
+    flight_substeps,
+)
 from coachgan_envs.tennis.solver import find_intercepting_poses
 
 
@@ -13,7 +18,7 @@ def held_episode(env: Tennis2DEnv, condition, pose):
     action = env.arm.normalize(pose).astype(np.float32)
     pose = env.arm.clip(env.arm.denormalize(action))
     env.reset(seed=0, options={"condition": condition, "joint_angles": pose})
-    for _ in range(150):
+    for _ in range(max_episode_steps(env)):
         _, _, terminated, _, info = env.step(action)
         if terminated:
             break
@@ -105,6 +110,22 @@ def test_check_rejects_bad_shapes():
         check_interception(arm, np.zeros((3, 5)), np.zeros((3, 4)))
     with pytest.raises(ValueError, match="finite"):
         check_interception(arm, np.full((1, 4), np.nan), np.ones((1, 4)))
+    with pytest.raises(ValueError, match="max_steps must be an integer >= 1"):
+        check_interception(arm, np.zeros((1, 4)), np.ones((1, 4)), max_steps=0)
+
+
+def test_balls_fly_for_an_episode_of_the_registered_env_by_default():
+    court = Court(substeps=3)
+    steps = max_episode_steps("Tennis2D-v0")
+    assert flight_substeps(court) == steps * 3
+    assert flight_substeps(court, 7) == 21
+    arm = ArmSpec.default(4)
+    launches = LaunchRanges().sample(np.random.default_rng(2), 40)
+    poses = arm.sample_poses(np.random.default_rng(3), 40)
+    default = check_interception(arm, poses, launches)
+    explicit = check_interception(arm, poses, launches, max_steps=steps)
+    for a, b in zip(default, explicit, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_tennis_is_well_posed():

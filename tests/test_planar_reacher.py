@@ -16,7 +16,7 @@ import torch
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import coachgan_envs  # noqa: F401  (registers the ids)
+from coachgan_envs import max_episode_steps
 from coachgan_envs.reacher.goal import PlanarReacherGoalEnv
 from coachgan_envs.reacher.mjcf import reacher_arm, reacher_mjcf
 from coachgan_envs.reacher.planar import PlanarReacherEnv
@@ -115,6 +115,7 @@ def test_registered_ids_and_episode_length():
     assert steps == 50
     assert isinstance(env.unwrapped, PlanarReacherEnv)
     assert gym.spec("PlanarReacherGoal-v0").max_episode_steps == 50
+    assert max_episode_steps(env) == max_episode_steps(PlanarReacherGoalEnv()) == 50
 
 
 # --- the N-link arm ------------------------------------------------------------------------------
@@ -368,7 +369,9 @@ def test_goal_env_rewards_match_compute_reward_in_a_batch(reward_type):
     env = gym.make("PlanarReacherGoal-v0", n_links=3, control="pose", reward_type=reward_type)
     goal_env = env.unwrapped
     pose = np.array([0.5, 0.8, -0.6])
-    obs, info = env.reset(seed=0, options={"target": goal_env.arm.forward_kinematics(pose).tool_tip})
+    obs, info = env.reset(
+        seed=0, options={"target": goal_env.arm.forward_kinematics(pose).tool_tip}
+    )
     assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
     assert obs["observation"].shape == (9,)
     assert goal_env.distance_threshold == pytest.approx(0.02)

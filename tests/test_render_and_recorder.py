@@ -6,9 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import coachgan_envs  # noqa: F401
-from coachgan_envs import Tennis2DEnv
 from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.registration import ENVS
 from coachgan_envs.wrappers import ISVRecorder
 
 
@@ -80,11 +79,21 @@ def test_mujoco_envs_free_their_renderers_quietly(how):
     assert "Exception ignored" not in run.stderr and "Traceback" not in run.stderr, run.stderr
 
 
-def test_render_without_mode_warns_and_returns_none():
-    env = Tennis2DEnv()
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_every_env_checks_render_mode_and_actions_alike(env_id):
+    """The checks of coachgan_envs.env_checks: one message for every env."""
+    with pytest.raises(ValueError, match=r"render_mode must be None or one of \['human', "):
+        gym.make(env_id, render_mode="ascii")
+    env = gym.make(env_id).unwrapped
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
+    (n,) = env.action_space.shape
+    with pytest.raises(ValueError, match=rf"action must have shape \({n},\), got \(1, {n}\)"):
+        env.step(np.zeros((1, n)))
+    with pytest.raises(ValueError, match="action must be finite"):
+        env.step(np.full(n, np.nan))
+    env.close()
 
 
 def test_recorder_rows_match_the_episode_infos(tmp_path):

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import coachgan_envs  # noqa: F401  (registers the ids)
-from coachgan_envs import Tennis2DEnv
+from coachgan_envs import Tennis2DEnv, max_episode_steps
 from coachgan_envs.tennis.env import condition_from_observation
 from coachgan_envs.tennis.solver import find_intercepting_poses
 
@@ -38,7 +38,7 @@ def held_pose_episode(env: Tennis2DEnv, condition, pose):
     """Fly one ball at an arm held still in ``pose`` (pose control); return the last info."""
     action, pose = as_action(env, pose)
     env.reset(seed=0, options={"condition": condition, "joint_angles": pose})
-    for _ in range(150):
+    for _ in range(max_episode_steps(env)):
         _, _, terminated, _, info = env.step(action)
         if terminated:
             break
@@ -51,6 +51,9 @@ def test_registered_ids_build_the_env():
         assert isinstance(env.unwrapped, Tennis2DEnv)
         assert env.unwrapped.arm.n_joints == 5
         assert env.spec.max_episode_steps == 150
+        assert max_episode_steps(env) == max_episode_steps(env.unwrapped) == 150
+    assert max_episode_steps("Tennis2D-v0") == max_episode_steps(Tennis2DEnv()) == 150
+    assert max_episode_steps(gym.make("Tennis2D-v0", max_episode_steps=20)) == 20
 
 
 @pytest.mark.parametrize("n_joints", [3, 4, 5, 6])
@@ -247,7 +250,7 @@ def test_ball_never_leaves_the_court_at_any_arm_speed(n_joints, control):
     ends, fastest = set(), 0.0
     for episode in range(60):
         env.reset(seed=episode)
-        for _ in range(150):
+        for _ in range(max_episode_steps(env)):
             action = rng.uniform(-1, 1, n_joints).astype(np.float32)
             obs, _, terminated, _, info = env.step(action)
             x, y, vx, vy = env.ball_state
@@ -311,7 +314,7 @@ def test_interception_reward_and_isv_info():
         action, pose = as_action(env, pose)
         env.reset(seed=0, options={"condition": condition, "joint_angles": pose})
         total, before = 0.0, None
-        for _ in range(150):
+        for _ in range(max_episode_steps(env)):
             obs, reward, terminated, truncated, info = env.step(action)
             total += reward
             terms = info["reward_height"] + info["reward_contact"] + info["reward_wall"]
@@ -347,7 +350,7 @@ def test_contact_bonus_is_paid_once_on_the_interception_step():
     action, pose = as_action(env, poses[found][0])
     env.reset(seed=0, options={"condition": conditions[found][0], "joint_angles": pose})
     bonuses = []
-    for _ in range(150):
+    for _ in range(max_episode_steps(env)):
         _, _, terminated, _, info = env.step(action)
         bonuses.append(info["reward_contact"])
         if terminated:
@@ -368,11 +371,11 @@ def test_a_missed_ball_ends_on_the_floor_without_contact():
     assert env.ball_state[1] < 0.1
 
 
-def test_importing_the_envs_does_not_import_torch():
+def test_playing_tennis_imports_neither_torch_nor_mujoco():
     code = (
         "import sys, coachgan_envs, coachgan_envs.wrappers, coachgan_envs.datasets; "
         "import gymnasium as gym; gym.make('Tennis2D-v0').reset(seed=0); "
-        "print('torch' in sys.modules)"
+        "print('torch' in sys.modules, 'mujoco' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "False False"

@@ -1,42 +1,18 @@
-"""What the MuJoCo reachers share: argument and action checks, and their renderer's lifetime."""
+"""What the MuJoCo reachers share: their renderer and its lifetime (the checks every env
+shares are in :mod:`coachgan_envs.env_checks`)."""
 
 from __future__ import annotations
 
 import atexit
 import contextlib
 import importlib
-import math
 import os
 import sys
 import threading
 import weakref
 from typing import Any
 
-import gymnasium as gym
 import mujoco
-import numpy as np
-
-RENDER_MODES = ("human", "rgb_array")
-
-
-def check_render_mode(render_mode: str | None) -> str | None:
-    if render_mode is not None and render_mode not in RENDER_MODES:
-        raise ValueError(
-            f"render_mode must be None or one of {list(RENDER_MODES)}, got {render_mode!r}"
-        )
-    return render_mode
-
-
-def check_action(action: Any, shape: tuple[int, ...]) -> list[float]:
-    """The action as plain floats (cheaper than numpy calls on a few entries), unclipped; a
-    ``ValueError`` for a wrong shape, NaN or inf."""
-    a = np.asarray(action, dtype=np.float64)
-    if a.shape != shape:
-        raise ValueError(f"action must have shape {shape}, got {a.shape}")
-    values = a.tolist()
-    if not all(map(math.isfinite, values)):
-        raise ValueError(f"action must be finite (no NaN or inf), got {values}")
-    return values
 
 
 def has_display() -> bool:
@@ -148,10 +124,3 @@ class MujocoRendering:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-
-def warn_no_render_mode() -> None:
-    gym.logger.warn(
-        "You are calling render method without specifying any render mode. "
-        'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
-    )

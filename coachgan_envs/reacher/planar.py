@@ -13,13 +13,13 @@ from gymnasium import spaces, utils
 
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.checks import check_int, check_number
-from coachgan_envs.reacher.common import (
+from coachgan_envs.env_checks import (
     RENDER_MODES,
-    MujocoRendering,
     check_action,
     check_render_mode,
     warn_no_render_mode,
 )
+from coachgan_envs.reacher.common import MujocoRendering
 from coachgan_envs.reacher.mjcf import (
     CONTROLS,
     REACHER_GEAR,
@@ -417,9 +417,7 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
 
     def _simulate(self, action: Any) -> float:
         """Check and apply ``action`` for one env step; return the step's ``reward_ctrl``."""
-        values = check_action(action, self.action_space.shape)
-        if max(values) > 1.0 or min(values) < -1.0:
-            values = [min(1.0, max(-1.0, v)) for v in values]
+        values = check_action(action, self.action_space.shape, clip=True)
         self._ctrl[:] = values
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         if self.control == "torque":

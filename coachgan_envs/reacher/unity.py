@@ -74,13 +74,13 @@ import numpy as np
 from gymnasium import spaces
 
 from coachgan_envs.checks import check_int, check_number, check_range
-from coachgan_envs.reacher.common import (
+from coachgan_envs.env_checks import (
     RENDER_MODES,
-    MujocoRendering,
     check_action,
     check_render_mode,
     warn_no_render_mode,
 )
+from coachgan_envs.reacher.common import MujocoRendering
 
 #: Mean score over 100 consecutive episodes (and over the arms) that counts as solved.
 SOLVED_SCORE = 30.0

@@ -14,6 +14,13 @@ from gymnasium import spaces
 
 from coachgan_envs.arm import DEFAULT_TOOL_LENGTH, ArmSpec
 from coachgan_envs.checks import check_int, check_number
+from coachgan_envs.env_checks import (
+    RENDER_MODES,
+    check_action,
+    check_render_mode,
+    warn_no_render_mode,
+)
+from coachgan_envs.registration import max_episode_steps
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges, check_launches
 
 # Collision types of the pymunk shapes.
@@ -148,7 +155,7 @@ class Tennis2DEnv(gym.Env):
     one) and ``"joint_angles"`` (the initial pose instead of the noisy rest pose).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
     def __init__(
         self,
@@ -183,11 +190,6 @@ class Tennis2DEnv(gym.Env):
             )
         if control not in _CONTROLS:
             raise ValueError(f"control must be one of {_CONTROLS}, got {control!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
         for name, value in {
             "alpha": alpha,
             "beta": beta,
@@ -211,7 +213,7 @@ class Tennis2DEnv(gym.Env):
         )
         check_launches(self.court, self.arm, self.launch_ranges.low, self.launch_ranges.high)
         self.control = control
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode)
         self.alpha, self.beta, self.gamma = float(alpha), float(beta), float(gamma)
         self.height_threshold = float(height_threshold)
         self.contact_bonus = float(contact_bonus)
@@ -252,7 +254,8 @@ class Tennis2DEnv(gym.Env):
         self._link_extents = extents
         self._contact_margin = self.court.max_ball_speed(arm) * self.court.substep_dt
         self._condition = self.launch_ranges.low.copy()
-        self._trail: deque[tuple[float, float]] = deque(maxlen=150)
+        # The ball's path over (at most) an episode, for the renderer.
+        self._trail: deque[tuple[float, float]] = deque(maxlen=max_episode_steps("Tennis2D-v0"))
         self._touched: set[int] = set()  # collision types the ball began touching this substep
         self._renderer = None
         self._space: pymunk.Space | None = None
@@ -394,7 +397,7 @@ class Tennis2DEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._space is None:
             raise gym.error.ResetNeeded("Cannot call Tennis2DEnv.step() before calling reset()")
-        a = self._check_action(action)
+        a = check_action(action, self.action_space.shape, clip=True)
         q0, dt, m = self._q, self.court.dt, self._max_delta
         if self.control == "velocity":
             q1 = [
@@ -562,19 +565,6 @@ class Tennis2DEnv(gym.Env):
         info["reward_wall"] = reward_wall
         return info
 
-    def _check_action(self, action: Any) -> list[float]:
-        """The action as floats clipped to ``[-1, 1]``; a clear error for a bad one."""
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(
-                f"action must have shape {self.action_space.shape} for a "
-                f"{self.arm.n_joints}-joint arm, got {a.shape}"
-            )
-        values = a.tolist()
-        if not all(map(math.isfinite, values)):  # faster than np.isfinite on a few values
-            raise ValueError(f"action must be finite (no NaN or inf), got {values}")
-        return [min(1.0, max(-1.0, v)) for v in values]
-
     def _check_condition(self, condition: Any) -> np.ndarray:
         c = np.asarray(condition, dtype=np.float64)
         if c.shape != (N_CONDITION,) or not np.all(np.isfinite(c)):
@@ -605,10 +595,7 @@ class Tennis2DEnv(gym.Env):
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
-            gym.logger.warn(
-                "You are calling render method without specifying any render mode. "
-                'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
-            )
+            warn_no_render_mode()
             return None
         if self._space is None:
             raise gym.error.ResetNeeded("Cannot call Tennis2DEnv.render() before calling reset()")

@@ -16,6 +16,8 @@ from typing import NamedTuple
 import numpy as np
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.checks import check_int
+from coachgan_envs.registration import max_episode_steps
 from coachgan_envs.tennis.court import Court
 
 
@@ -25,6 +27,14 @@ class Interception(NamedTuple):
     intercepted: np.ndarray  #: ``(B,)`` bool: the ball's first contact with the arm is the bat
     contact_substep: np.ndarray  #: ``(B,)`` int: physics step of the first arm contact, -1 if none
     ball_position: np.ndarray  #: ``(B, 2)``: ball centre at that contact (NaN if none)
+
+
+def flight_substeps(court: Court, max_steps: int | None = None) -> int:
+    """Physics steps of ``court`` in ``max_steps`` control steps (an integer >= 1); ``None``:
+    in an episode of the registered ``Tennis2D-v0``."""
+    if max_steps is None:
+        max_steps = max_episode_steps("Tennis2D-v0")
+    return check_int("max_steps", max_steps) * court.substeps
 
 
 def ball_paths(launches: np.ndarray, court: Court, n_substeps: int) -> np.ndarray:
@@ -62,7 +72,7 @@ def check_interception(
     poses: np.ndarray,
     launches: np.ndarray,
     court: Court | None = None,
-    max_steps: int = 150,
+    max_steps: int | None = None,
 ) -> Interception:
     """Hold ``arm`` still in each pose and fly each ball; report which were intercepted.
 
@@ -73,7 +83,8 @@ def check_interception(
         launches: ``(B, 4)`` launch states ``(x, y, vx, vy)``, or ``(B, 5)`` launch conditions
             (the target height is ignored).
         court: court geometry and physics step; the env's default court if ``None``.
-        max_steps: control steps to fly each ball for (the env's episode length).
+        max_steps: control steps to fly each ball for, an integer >= 1; ``None``: an episode
+            of the registered ``Tennis2D-v0``.
     """
     court = court or Court()
     launches = np.asarray(launches, dtype=np.float64)
@@ -89,10 +100,8 @@ def check_interception(
         )
     if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(launches))):
         raise ValueError("poses and launches must be finite")
-    if max_steps < 1:
-        raise ValueError(f"max_steps must be >= 1, got {max_steps}")
 
-    path = ball_paths(launches, court, max_steps * court.substeps)
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
     ends, radii = arm.segments(poses)
     return _first_contacts(arm, court, path, ends, radii)
 
@@ -146,15 +155,16 @@ def fixed_pose_rates(
     poses: np.ndarray,
     launches: np.ndarray,
     court: Court | None = None,
-    max_steps: int = 150,
+    max_steps: int | None = None,
 ) -> np.ndarray:
-    """Fraction of ``launches`` that each of ``poses`` (``(P, n_joints)``) intercepts, held still.
+    """Fraction of ``launches`` that each of ``poses`` (``(P, n_joints)``) intercepts, held still
+    for ``max_steps`` control steps (``None``: an episode of the registered ``Tennis2D-v0``).
 
     The ball paths are flown once and shared by all poses.
     """
     court = court or Court()
     launches = np.asarray(launches, dtype=np.float64)
-    path = ball_paths(launches, court, max_steps * court.substeps)
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
     window = _flight_window(arm, court, path)
     ks, bs = np.nonzero(window)
     points = path[ks, bs]

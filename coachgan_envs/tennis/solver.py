@@ -12,7 +12,12 @@ import numpy as np
 
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import Court
-from coachgan_envs.tennis.interception import _flight_window, ball_paths, check_interception
+from coachgan_envs.tennis.interception import (
+    _flight_window,
+    ball_paths,
+    check_interception,
+    flight_substeps,
+)
 
 
 def solve_bat_pose(
@@ -48,11 +53,12 @@ def find_intercepting_poses(
     launches: np.ndarray,
     rng: np.random.Generator,
     court: Court | None = None,
-    max_steps: int = 150,
+    max_steps: int | None = None,
     points_per_path: int = 8,
     restarts: int = 3,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """For each launch, search a pose that intercepts it.
+    """For each launch, search a pose that intercepts it within ``max_steps`` control steps
+    (``None``: an episode of the registered ``Tennis2D-v0``).
 
     Returns ``(poses, found)``: ``(B, n_joints)`` poses (NaN rows where none was found) and the
     ``(B,)`` bool mask of launches for which an intercepting pose was found.
@@ -60,7 +66,7 @@ def find_intercepting_poses(
     court = court or Court()
     launches = np.asarray(launches, dtype=np.float64)
     n = launches.shape[0]
-    path = ball_paths(launches, court, max_steps * court.substeps)
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
     window = _flight_window(arm, court, path)
 
     # Candidate bat centres: points spread over the part of each flight within reach.

@@ -10,11 +10,9 @@ from typing import Any
 import numpy as np
 from gymnasium.wrappers import TimeLimit
 
+from coachgan_envs import max_episode_steps
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.wrappers import GoalISVRecorder
-
-#: Steps of a registered PlanarReacher episode.
-REACHER_EPISODE_STEPS = 50
 
 
 def _stack(observations: list[Any]) -> Any:
@@ -30,10 +28,12 @@ def reach_goals(
     act: Callable[[np.ndarray, Any], np.ndarray],
     seed: int | None = 0,
     n_envs: int = 1,
-    episode_steps: int = REACHER_EPISODE_STEPS,
+    episode_steps: int | None = None,
 ) -> GoalISVDataset:
     """Play one episode of ``episode_steps`` steps per goal and record it
     (:class:`~coachgan_envs.wrappers.GoalISVRecorder`); row ``i`` of the dataset is goal ``i``.
+    ``episode_steps=None`` plays an episode of ``env``'s time limit
+    (:func:`~coachgan_envs.max_episode_steps`).
 
     ``env`` is a planar reacher (``PlanarReacherEnv`` or its goal variant; wrappers are dropped);
     ``n_envs`` copies of it play side by side, so that ``act(indices, observations)`` returns
@@ -43,6 +43,8 @@ def reach_goals(
     was reached at some step, ``final_success`` whether the episode ended within the radius.
     """
     goals = np.asarray(goals, dtype=np.float64)
+    if episode_steps is None:
+        episode_steps = max_episode_steps(env)
     reacher = env.unwrapped
     # The envs are EzPickle: a pickle round trip makes a fresh env of the same arguments.
     copies = [reacher] + [pickle.loads(pickle.dumps(reacher)) for _ in range(1, n_envs)]

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from coachgan_envs import max_episode_steps
 from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import Court
 from coachgan_envs.tennis.env import Tennis2DEnv
@@ -74,7 +75,7 @@ def play_policy(
 
 def _play(env: Tennis2DEnv, act, obs: np.ndarray | None = None) -> dict[str, Any]:
     info: dict[str, Any] = {}
-    for _ in range(150):  # the registered episode length
+    for _ in range(max_episode_steps(env)):
         obs, _, terminated, _, info = env.step(act(obs))
         if terminated:
             break

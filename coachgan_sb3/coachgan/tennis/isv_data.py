@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 
+from coachgan_envs import max_episode_steps
 from coachgan_envs.datasets import ISVDataset
 from coachgan_sb3.coachgan.experts import observation_normalizer
 from coachgan_sb3.coachgan.tennis.expert import make_tennis_vec_env
@@ -57,7 +58,7 @@ def held_bat_rebounds(dataset: ISVDataset, n_joints: int = 4) -> ISVDataset:
         env.reset(
             options={"condition": c, "joint_angles": env.arm.clip(env.arm.denormalize(action))}
         )
-        for _ in range(150):
+        for _ in range(max_episode_steps(env)):
             _, _, terminated, _, info = env.step(action)
             if terminated or info["bat_contact"]:
                 break

@@ -12,7 +12,7 @@ import torch
 from torch import nn
 
 from coachgan_envs.tennis.court import Court
-from coachgan_envs.tennis.interception import ball_paths
+from coachgan_envs.tennis.interception import ball_paths, flight_substeps
 from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp
 
 
@@ -38,7 +38,7 @@ def free_flight_misses(
     picks = rng.integers(len(conditions), size=2 * n)
     c = conditions[picks]
     p = rng.uniform(low, high, size=(2 * n, 2))
-    path = ball_paths(c, court, 150 * court.substeps)  # (K, 2n, 2)
+    path = ball_paths(c, court, flight_substeps(court))  # (K, 2n, 2): an episode's flight
     dist = np.linalg.norm(path - p, axis=-1)
     k = dist.argmin(axis=0)
     miss = dist[k, np.arange(2 * n)] > clearance
