@@ -1,0 +1,204 @@
+"""CoachGAN on any arm env, in four calls: record the expert's ISV, fit a teacher on chosen ISV
+columns, teach a student through an ISV map, score it::
+
+    samples = record_isv(expert, expert_env, 2000, columns=["tool_tip"])
+    teacher = fit_teacher(samples, n_steps=1500)
+    student = teach_student(student_env, teacher, AnalyticFK(student_arm, point="tool_tip"))
+    print(score(student, student_env, conditions))
+
+The envs follow the arm-env protocol (:mod:`coachgan_sb3.coachgan.protocol`); the student's
+env is never stepped until :func:`score` plays the student's poses in it. The ISV are read from
+the ``info`` of each episode's last step, which is where this package's envs (and
+``examples/coachgan_custom_arm.py``) keep them: an event's ISV stays in ``info`` from the step
+it happened on. The task modules (:mod:`~coachgan_sb3.coachgan.tennis`,
+:mod:`~coachgan_sb3.coachgan.reacher`) hold faster, task-specific versions of these stages for
+the registered envs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from torch import nn
+
+from coachgan_envs.checks import check_int
+from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.protocol import arm_env_description
+from coachgan_sb3.coachgan.student import CoachGANStudent
+from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
+
+#: Which episodes count: the name of a bool in the last ``info``, or a function of that info.
+Outcome = str | Callable[[dict[str, Any]], bool]
+
+
+@dataclass(frozen=True)
+class ISVSamples:
+    """Recorded ISV: one row per kept episode, its condition and named ISV columns."""
+
+    condition: np.ndarray  #: ``(n, condition_dim)``
+    columns: dict[str, np.ndarray]  #: name -> ``(n, k)``
+
+    def __len__(self) -> int:
+        return self.condition.shape[0]
+
+    def isv(self, names: Sequence[str] | None = None) -> np.ndarray:
+        """The columns ``names`` (all, in recorded order, if ``None``) side by side."""
+        names = list(self.columns) if names is None else list(names)
+        unknown = [name for name in names if name not in self.columns]
+        if unknown or not names:
+            raise ValueError(f"ISV columns must be among {list(self.columns)}, got {names}")
+        return np.concatenate([self.columns[name] for name in names], axis=1)
+
+
+def _outcome(outcome: Outcome) -> Callable[[dict[str, Any]], bool]:
+    if callable(outcome):
+        return outcome
+    return lambda info: bool(info[outcome])
+
+
+def _acting(expert: Any) -> Any:
+    """``expert`` with a ``predict`` on raw observations (an SB3 model trained behind
+    ``VecNormalize`` normalises them as it was trained)."""
+    if isinstance(expert, BaseAlgorithm):
+        return NormalizedPolicy(expert)
+    if not callable(getattr(expert, "predict", None)):
+        raise ValueError(f"expert must have a predict(obs, deterministic) method, got {expert!r}")
+    return expert
+
+
+def record_isv(
+    expert: Any,
+    env: gym.Env,
+    n_episodes: int,
+    columns: Sequence[str],
+    keep: Outcome = "is_success",
+    deterministic: bool = False,
+    seed: int = 0,
+) -> ISVSamples:
+    """Play ``n_episodes`` episodes of ``env`` with ``expert`` and record the ISV of those it
+    did well.
+
+    Args:
+        expert: an SB3 model (or anything with SB3's ``predict``) that plays ``env``.
+        env: the expert's arm env (any control), with a time limit (``gym.make`` adds the
+            registered one) or episodes that end by themselves.
+        n_episodes: episodes to play, >= 1.
+        columns: names of the ``info`` entries of an episode's last step to record as ISV
+            (each a number or a flat array).
+        keep: which episodes to record: the name of a bool in the last ``info`` (default
+            ``"is_success"``) or a function of that ``info``.
+        deterministic: the expert's deterministic actions; by default sampled, so the teacher
+            sees the spread of the expert's good solutions rather than one per condition.
+        seed: seed of the first reset (which seeds the episodes after it).
+
+    Returns:
+        The conditions (``env.unwrapped.condition`` of each kept episode) and ISV columns.
+    """
+    check_int("n_episodes", n_episodes)
+    columns = list(columns)
+    if not columns:
+        raise ValueError("columns must name at least one ISV entry of the env's info")
+    act, kept = _acting(expert), _outcome(keep)
+    conditions, rows = [], {name: [] for name in columns}
+    for episode in range(n_episodes):
+        obs, _ = env.reset(seed=seed if episode == 0 else None)
+        condition = np.array(env.unwrapped.condition, dtype=np.float64)
+        info, done = {}, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(
+                act.predict(obs, deterministic=deterministic)[0]
+            )
+            done = terminated or truncated
+        if not kept(info):
+            continue
+        missing = [name for name in columns if name not in info]
+        if missing:
+            raise ValueError(
+                f"the last info of a kept episode has no {missing}; it has {sorted(info)}"
+            )
+        conditions.append(condition)
+        for name in columns:
+            rows[name].append(np.atleast_1d(np.asarray(info[name], dtype=np.float64)))
+    dim = arm_env_description(env, control=None).condition_dim
+    return ISVSamples(
+        condition=np.array(conditions).reshape(-1, dim),
+        columns={
+            name: np.array(values).reshape(len(conditions), -1) for name, values in rows.items()
+        },
+    )
+
+
+def fit_teacher(
+    samples: ISVSamples,
+    columns: Sequence[str] | None = None,
+    n_steps: int = 1500,
+    seed: int = 0,
+    **teacher_kwargs: Any,
+) -> ConditionalWGANGP:
+    """A :class:`ConditionalWGANGP` teacher fitted for ``n_steps`` generator steps on the ISV
+    ``columns`` of ``samples`` (all of them if ``None``); ``teacher_kwargs`` go to its
+    constructor. Seeded by ``seed``: the same samples give the same teacher."""
+    isv = samples.isv(columns)
+    if len(samples) < 2:
+        raise ValueError(f"a teacher needs at least 2 recorded episodes, got {len(samples)}")
+    torch.manual_seed(seed)  # the teacher's initial weights
+    teacher = ConditionalWGANGP(samples.condition.shape[1], isv.shape[1], **teacher_kwargs)
+    teacher.fit(samples.condition, isv, n_steps=n_steps)
+    return teacher
+
+
+def teach_student(
+    env: gym.Env,
+    teacher: ConditionalWGANGP,
+    isv_map: nn.Module | str = "analytic",
+    n_steps: int = 1500,
+    seed: int = 0,
+    **student_kwargs: Any,
+) -> CoachGANStudent:
+    """A :class:`CoachGANStudent` for ``env``'s arm, taught by ``teacher`` through ``isv_map``
+    for ``n_steps`` gradient steps, never stepping ``env``; ``student_kwargs`` go to its
+    constructor."""
+    student = CoachGANStudent(
+        "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=seed, **student_kwargs
+    )
+    return student.learn(n_steps)
+
+
+def score(
+    model: Any,
+    env: gym.Env,
+    conditions: np.ndarray,
+    success: Outcome = "is_success",
+    seed: int = 0,
+) -> float:
+    """The fraction of ``conditions`` on which ``model`` succeeds in ``env``, one episode each,
+    started with ``reset(options={"condition": c})`` and judged by ``success`` (a bool of the
+    last ``info``, or a function of it).
+
+    A :class:`CoachGANStudent` commands one pose per condition (``sample_poses``, seeded) at
+    every step: the pose it would be deployed with; any other model (an expert) acts with its
+    deterministic ``predict`` on every observation.
+    """
+    conditions = np.asarray(conditions, dtype=np.float64)
+    if isinstance(model, CoachGANStudent):
+        arm = arm_env_description(env).arm
+        poses = arm.normalize(model.sample_poses(conditions, seed=seed)).astype(np.float32)
+        policies = [lambda obs, a=action: a for action in poses]
+    else:
+        act = _acting(model)
+        policies = [lambda obs: act.predict(obs, deterministic=True)[0]] * len(conditions)
+    judge, wins = _outcome(success), 0
+    for i, (condition, policy) in enumerate(zip(conditions, policies, strict=True)):
+        obs, _ = env.reset(seed=seed if i == 0 else None, options={"condition": condition})
+        info, done = {}, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+        wins += judge(info)
+    return wins / len(conditions)
