@@ -403,7 +403,8 @@ class _ISVTable:
                 raise ISVDatasetError(
                     f"dataset {i} has n_joints={ds.n_joints}, dataset 0 has {first.n_joints}"
                 )
-            if ds.arm != first.arm:
+            # As arms: files saved before the tool was named hold the same arm in older keys
+            if ArmSpec.from_dict(ds.arm) != ArmSpec.from_dict(first.arm):
                 raise ISVDatasetError(f'dataset {i} has a different metadata["arm"] than dataset 0')
         return cls(
             **{name: np.concatenate([getattr(ds, name) for ds in datasets]) for name in cls.fields},

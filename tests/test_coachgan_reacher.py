@@ -184,6 +184,32 @@ def test_students_saved_before_condition_slice_still_load(tmp_path):
     )
 
 
+def test_students_saved_with_the_old_tool_names_still_load(tmp_path):
+    """A student whose file names the arm's tool ``bat_length``/``bat_radius`` (and its ISV map's
+    point ``bat_tip``) loads, with and without its env."""
+    env = gym.make("PlanarReacher-v0", n_links=3, control="pose")
+    fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
+    student = CoachGANStudent("MlpPolicy", env, isv_map=fk, seed=0)
+    path, old = tmp_path / "student.zip", tmp_path / "old.zip"
+    student.save(path)
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(old, "w") as dst:
+        for item in src.infolist():
+            content = src.read(item.filename)
+            if item.filename == "data":
+                text = content.decode()
+                for new, former in [("tool_length", "bat_length"), ("tool_radius", "bat_radius")]:
+                    text = text.replace(f'"{new}"', f'"{former}"')
+                content = text.replace('"tool_tip"', '"bat_tip"').encode()
+                assert "tool_" not in content.decode()
+            dst.writestr(item, content)
+    for loaded in (CoachGANStudent.load(old), CoachGANStudent.load(old, env=env)):
+        assert loaded.arm == env.unwrapped.arm and loaded.isv_map.point == "tool_tip"
+    obs = np.stack([env.reset(seed=s)[0] for s in range(5)])
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], student.predict(obs, deterministic=True)[0]
+    )
+
+
 # --- recording the ISV of reaching ---------------------------------------------------------------
 
 

@@ -871,6 +871,12 @@ def test_concatenate_rejects_mismatch() -> None:
         ISVDataset.concatenate([])
 
 
+def test_concatenate_takes_an_arm_saved_under_the_old_tool_names() -> None:
+    new = make_dataset(4, metadata={"arm": {**ARM, "tool_length": 0.15, "tool_radius": 0.03}})
+    old = make_dataset(3, metadata={"arm": {**ARM, "bat_length": 0.15, "bat_radius": 0.03}})
+    assert len(ISVDataset.concatenate([new, old])) == 7
+
+
 def test_equals() -> None:
     a = make_dataset(10)
     assert a.equals(make_dataset(10))

@@ -242,6 +242,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         self._setup_lr_schedule()
         self.set_random_seed(self.seed)
         self.arm = ArmSpec.from_dict(self.arm_config)
+        self.arm_config = self.arm.to_dict()  # in today's keys, for files saved with older ones
         limits = torch.as_tensor(self.arm.limits_array, dtype=torch.float32, device=self.device)
         self._q_low, self._q_half = limits[:, 0], (limits[:, 1] - limits[:, 0]) / 2
         self.policy = self.policy_class(
