@@ -121,7 +121,7 @@ class Tennis2DEnv(gym.Env):
 
     ## Well posed
 
-    Measured with ``benchmarks/tennis_well_posed.py --launches 1000`` (seed 0): some pose
+    Measured with ``python -m benchmarks.tennis_well_posed --launches 1000`` (seed 0): some pose
     intercepts 99.4% of the launches for the default 4-joint arm and 99.5% for the 5-joint arm;
     the best fixed pose found intercepts 21.3% (4 joints) and 21.1% (5 joints) of the launches
     it was picked on, 17.9% and 20.2% of as many held-out launches.

@@ -1,1 +1,2 @@
-"""CoachGAN on the planar reachers: scoring students by the goals their fingertip reaches."""
+"""CoachGAN on the planar reachers: the SAC + HER expert recipe and the scores of students by
+the goals their fingertip reaches."""
