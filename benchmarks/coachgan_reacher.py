@@ -55,11 +55,14 @@ from benchmarks.harness import (
     timed,
     write_json,
 )
-from coachgan_envs.arm import ArmSpec
-from coachgan_envs.datasets import GoalISVDataset
 from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
-from coachgan_sb3.coachgan.reacher.evaluation import reach_with_held_poses, reach_with_policy
+from coachgan_sb3.coachgan.reacher.evaluation import (
+    disc_goals,
+    goal_isv,
+    reach_with_policy,
+    score_student,
+)
 from coachgan_sb3.coachgan.reacher.expert import (
     EXPERT_ENV_ID,
     SAC_HER_KWARGS,
@@ -91,40 +94,6 @@ PRESETS = {
 }
 
 
-def disc_goals(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
-    """``n`` goals uniform in the disc of ``radius`` (by rejection, like the env's targets)."""
-    points = rng.uniform(-radius, radius, size=(4 * n + 16, 2))
-    return points[np.linalg.norm(points, axis=1) < radius][:n]
-
-
-def teacher_pairs(dataset: GoalISVDataset, isv: str) -> tuple[np.ndarray, np.ndarray]:
-    """(goal, fingertip) pairs of the expert's dataset for the chosen ISV."""
-    if isv == "final":
-        rows = dataset.ended_at_goal()
-        return rows.condition, rows.final_fingertip
-    rows = dataset.reached_only()
-    return rows.condition, rows.fingertip_at_goal
-
-
-def student_scores(
-    student: CoachGANStudent, env: gym.Env, goals: np.ndarray, seed: int
-) -> tuple[dict[str, float], np.ndarray]:
-    """The student's success rates on ``goals`` and its poses' fingertips."""
-    arm: ArmSpec = env.unwrapped.arm
-    poses = student.sample_poses(goals, seed=seed)
-    played = reach_with_held_poses(env, poses, goals, seed=HELD_OUT_SEED)
-    # What the float32 pose actions command, as the env receives them.
-    commanded = arm.denormalize(arm.normalize(poses).astype(np.float32))
-    fingertips = arm.forward_kinematics(commanded).bat_tip
-    radius = env.unwrapped.distance_threshold
-    return {
-        "success": float(played.final_success.mean()),
-        "reached_at_some_step": float(played.goal_reached.mean()),
-        "analytic_success": float((np.linalg.norm(fingertips - goals, axis=1) <= radius).mean()),
-        "median_error_m": float(np.median(played.final_distance)),
-    }, fingertips
-
-
 def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
     torch.manual_seed(seed)
     expert_env = gym.make(EXPERT_ENV_ID, n_links=EXPERT_LINKS)
@@ -150,7 +119,7 @@ def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
     dataset, seconds["isv_dataset"] = timed(
         reach_with_policy, expert, expert_env, goals, seed=seed + 1
     )
-    conditions, fingertips = teacher_pairs(dataset, isv)
+    conditions, fingertips = goal_isv(dataset, isv)
     extra["isv"] = {**dataset.summary(), "teacher_pairs": len(conditions)}
     if len(conditions) < 2:
         raise SystemExit(f"the expert gave {len(conditions)} (goal, ISV) pairs: train it longer")
@@ -170,15 +139,17 @@ def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
             "MlpPolicy",
             env,
             teacher=teacher,
-            isv_map=AnalyticFK(env.unwrapped.arm, point="bat_tip"),
+            isv_map=AnalyticFK(env.unwrapped.arm, point="tool_tip"),
             seed=seed,
         )
         name = f"student_{n_links}_links"
-        results[f"untrained_{name}"], _ = student_scores(student, env, held, seed)
+        results[f"untrained_{name}"], _ = score_student(
+            student, env, held, seed, env_seed=HELD_OUT_SEED
+        )
         seconds[f"untrained_{name}"] = 0.0
         log(f"[seed {seed}] {name}: {preset.student_steps} steps")
         _, seconds[name] = timed(student.learn, preset.student_steps)
-        results[name], tips = student_scores(student, env, held, seed)
+        results[name], tips = score_student(student, env, held, seed, env_seed=HELD_OUT_SEED)
         figures["students"][n_links] = (env.unwrapped.arm, student, tips)
         log(f"  {name}: {results[name]}")
     return {"results": results, "seconds": seconds, "extra": extra}, figures
@@ -207,7 +178,7 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
         for n_links, (arm, student, _) in figs["students"].items():
             q = student.sample_poses(goal[None], seed=k)[0]
             joints = arm.forward_kinematics(q).joints
-            tip = arm.forward_kinematics(q).bat_tip
+            tip = arm.forward_kinematics(q).tool_tip
             line = np.vstack([joints, tip])
             ax.plot(*line.T, "-o", ms=2, lw=1.2, color=colours[n_links], alpha=0.8)
     ax.add_patch(plt.Circle((0, 0), 0.2, fill=False, ls="--", color="0.5"))

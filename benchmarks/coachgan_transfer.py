@@ -45,9 +45,8 @@ from benchmarks.harness import (
     timed,
     write_json,
 )
-from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
+from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv, max_episode_steps
 from coachgan_envs.tennis.interception import ball_paths
-from coachgan_envs.tennis.solver import solve_bat_pose
 from coachgan_sb3 import (
     AnalyticFK,
     CoachGANStudent,
@@ -58,10 +57,11 @@ from coachgan_sb3 import (
 )
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.tennis.evaluation import (
+    fake_expert_poses,
     first_action_poses,
     interception_score,
-    play_held_poses,
     play_policy,
+    score_held_poses,
 )
 from coachgan_sb3.coachgan.tennis.expert import train_expert
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds, record_isv
@@ -114,33 +114,6 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
     torch.manual_seed(torch_seed)
     result, seconds = timed(model.fit, *args, **kwargs)
     return model, result, seconds
-
-
-def fake_expert_poses(teacher: ConditionalWGANGP, arm: ArmSpec, conditions: np.ndarray, seed: int):
-    """Poses of the expert's arm that put its bat where the fake expert generator says."""
-    gen = torch.Generator().manual_seed(seed)
-    c = torch.as_tensor(conditions, dtype=torch.float32)
-    with torch.no_grad():
-        targets = teacher.generate(c, torch.randn(len(c), teacher.latent_dim, generator=gen))
-    targets = targets.numpy().astype(np.float64)
-    rng = np.random.default_rng(seed)
-    best, best_err = None, np.full(len(c), np.inf)
-    for _ in range(4):  # restarts: keep the pose that gets closest
-        q = solve_bat_pose(arm, targets, None, arm.sample_poses(rng, len(c)), iterations=80)
-        err = np.linalg.norm(arm.bat_position(q) - targets, axis=1)
-        better = err < best_err
-        best = q if best is None else np.where(better[:, None], q, best)
-        best_err = np.minimum(err, best_err)
-    return best
-
-
-def score_poses(name, arm, env, poses, held) -> dict[str, float]:
-    played = play_held_poses(env, poses, held)
-    return {
-        "interception": interception_score(arm, poses, held),
-        **{k: played[k] for k in ("returned", "wall_error")},
-        "held_interception_played": played["interception"],
-    }
 
 
 def run_seed(
@@ -243,11 +216,11 @@ def run_seed(
         log(f"[seed {seed}] student {name}: {steps} steps")
         seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
         model.save(artifacts / f"student_{name}.zip")
-        results[name] = score_poses(name, arm5, env5, model.sample_poses(held, seed=seed), held)
+        results[name] = score_held_poses(arm5, env5, model.sample_poses(held, seed=seed), held)
         log(f"  {name}: {results[name]}")
 
-    results["fake_expert_generator"] = score_poses(
-        "fake", arm4, env4, fake_expert_poses(teacher, arm4, held, seed), held
+    results["fake_expert_generator"] = score_held_poses(
+        arm4, env4, fake_expert_poses(teacher, arm4, held, seed), held
     )
     seconds["fake_expert_generator"] = seconds["teacher"]
 
@@ -286,7 +259,7 @@ def _expert_contact(expert, env: Tennis2DEnv, condition: np.ndarray) -> np.ndarr
     """Where the expert's bat is when it meets this ball (NaN if it misses)."""
     obs, _ = env.reset(options={"condition": condition})
     info = {}
-    for _ in range(150):
+    for _ in range(max_episode_steps(env)):
         obs, _, terminated, _, info = env.step(expert.predict(obs)[0])
         if terminated:
             break
@@ -343,7 +316,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
     }
     for name, colour in colours.items():
         q = figs["students"][name].sample_poses(np.repeat(c[None], 2048, 0), seed=1)
-        pos = arm5.bat_position(q)
+        pos = arm5.tool_position(q)
         ax.scatter(pos[:, 0], pos[:, 1], s=2, alpha=0.3, color=colour, label=name)
     ax.plot(*expert_bat[0], "*", ms=14, color="lime", mec="k", label="expert")
     ax.set_aspect("equal")

@@ -7,12 +7,15 @@ import pickle
 from collections.abc import Callable
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium.wrappers import TimeLimit
 
 from coachgan_envs import max_episode_steps
+from coachgan_envs.arm import ArmSpec
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.wrappers import GoalISVRecorder
+from coachgan_sb3.coachgan.student import CoachGANStudent
 
 
 def _stack(observations: list[Any]) -> Any:
@@ -96,3 +99,43 @@ def reach_with_held_poses(
         )
     actions = env.unwrapped.arm.normalize(np.asarray(poses)).astype(np.float32)
     return reach_goals(env, goals, lambda indices, _: actions[indices], seed)
+
+
+def disc_goals(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
+    """``n`` goals uniform in the disc of ``radius`` (by rejection, like the env's targets)."""
+    points = rng.uniform(-radius, radius, size=(4 * n + 16, 2))
+    return points[np.linalg.norm(points, axis=1) < radius][:n]
+
+
+def goal_isv(dataset: GoalISVDataset, isv: str) -> tuple[np.ndarray, np.ndarray]:
+    """The teacher's ``(goals, fingertips)`` from an expert's dataset: ``isv="first"`` the
+    fingertip when it first reached the goal, ``"final"`` where it ended the episode (of the
+    episodes that ended at the goal)."""
+    if isv == "final":
+        rows = dataset.ended_at_goal()
+        return rows.condition, rows.final_fingertip
+    rows = dataset.reached_only()
+    return rows.condition, rows.fingertip_at_goal
+
+
+def score_student(
+    student: CoachGANStudent, env: gym.Env, goals: np.ndarray, seed: int, env_seed: int
+) -> tuple[dict[str, float], np.ndarray]:
+    """The student's scores on ``goals`` and its poses' fingertips: one sampled pose per goal
+    (``seed``), held by the servos of the pose-control ``env`` (its first reset seeded
+    ``env_seed``): the success at the episode's end, whether the fingertip reached the goal
+    at some step, the same judged by the pose's forward kinematics alone, and the median
+    final error in metres."""
+    arm: ArmSpec = env.unwrapped.arm
+    poses = student.sample_poses(goals, seed=seed)
+    played = reach_with_held_poses(env, poses, goals, seed=env_seed)
+    # What the float32 pose actions command, as the env receives them.
+    commanded = arm.denormalize(arm.normalize(poses).astype(np.float32))
+    fingertips = arm.forward_kinematics(commanded).tool_tip
+    radius = env.unwrapped.distance_threshold
+    return {
+        "success": float(played.final_success.mean()),
+        "reached_at_some_step": float(played.goal_reached.mean()),
+        "analytic_success": float((np.linalg.norm(fingertips - goals, axis=1) <= radius).mean()),
+        "median_error_m": float(np.median(played.final_distance)),
+    }, fingertips

@@ -7,6 +7,7 @@ import math
 from typing import Any
 
 import numpy as np
+import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from coachgan_envs import max_episode_steps
@@ -14,6 +15,8 @@ from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import Court
 from coachgan_envs.tennis.env import Tennis2DEnv
 from coachgan_envs.tennis.interception import check_interception
+from coachgan_envs.tennis.solver import solve_bat_pose
+from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
 
 
 def _resets(env: Tennis2DEnv, conditions: np.ndarray, seed: int | None, poses=None):
@@ -94,3 +97,39 @@ def _summary(infos: list[dict[str, Any]], conditions: np.ndarray) -> dict[str, f
         "returned": len(offsets) / n if n else math.nan,
         "wall_error": float(np.mean(offsets)) if offsets else math.nan,
     }
+
+
+def score_held_poses(
+    arm: ArmSpec, env: Tennis2DEnv, poses: np.ndarray, conditions: np.ndarray
+) -> dict[str, float]:
+    """The scores of one pose per launch held still: the interception of Figure 11 (the batched
+    check), and from playing the balls out in ``env``, the fraction returned to the wall, the
+    wall error and the interception the env reports (equal to the check's)."""
+    played = play_held_poses(env, poses, conditions)
+    return {
+        "interception": interception_score(arm, poses, conditions),
+        **{k: played[k] for k in ("returned", "wall_error")},
+        "held_interception_played": played["interception"],
+    }
+
+
+def fake_expert_poses(
+    teacher: ConditionalWGANGP, arm: ArmSpec, conditions: np.ndarray, seed: int
+) -> np.ndarray:
+    """Poses of ``arm`` (the expert's) that put its bat where the teacher's fake expert
+    generator says, for each launch (the best of 4 IK restarts): how well the generator alone
+    has learned the skill."""
+    gen = torch.Generator().manual_seed(seed)
+    c = torch.as_tensor(conditions, dtype=torch.float32)
+    with torch.no_grad():
+        targets = teacher.generate(c, torch.randn(len(c), teacher.latent_dim, generator=gen))
+    targets = targets.numpy().astype(np.float64)
+    rng = np.random.default_rng(seed)
+    best, best_err = None, np.full(len(c), np.inf)
+    for _ in range(4):  # restarts: keep the pose that gets closest
+        q = solve_bat_pose(arm, targets, None, arm.sample_poses(rng, len(c)), iterations=80)
+        err = np.linalg.norm(arm.tool_position(q) - targets, axis=1)
+        better = err < best_err
+        best = q if best is None else np.where(better[:, None], q, best)
+        best_err = np.minimum(err, best_err)
+    return best
