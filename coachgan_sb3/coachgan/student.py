@@ -73,9 +73,9 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             ``condition_dim`` the size of the env's condition and ISV of the ISV map's size.
             Needed to learn, fitted by then; a loaded model carries its teacher.
         isv_map: module ``(condition, joint_angles) -> isv`` matching the teacher's ISV, whose
-            kinematics (:class:`~coachgan_sb3.isv.AnalyticFK`, :class:`~coachgan_sb3.isv.LearnedFK`)
-            are of the env's arm, or ``"analytic"`` for the analytic forward kinematics of the
-            env's arm.
+            kinematics (:class:`~coachgan_sb3.coachgan.isv_maps.AnalyticFK`,
+            :class:`~coachgan_sb3.coachgan.isv_maps.LearnedFK`) are of the env's arm, or
+            ``"analytic"`` for the analytic forward kinematics of the env's arm.
         loss: ``"wgan"`` (default): the WGAN generator loss ``-S``, ``S`` the teacher's score
             normalised so that expert ISV score 1 on average and uninformed guesses 0;
             ``"normalized"``: paper eq. 3, ``mean((S - 1)^2)``; ``"distance"``: the alternative

@@ -79,7 +79,7 @@ def reach_with_policy(
     """Each goal reached for by ``model`` (an SB3 model, or anything with its ``predict``)
     acting every step (deterministic) from the env's starting state, ``n_envs`` episodes at a
     time; see :func:`reach_goals`. ``model`` sees the env's observations as they are: wrap a
-    ``VecNormalize`` model in :class:`~coachgan_sb3.expert.NormalizedPolicy`."""
+    ``VecNormalize`` model in :class:`~coachgan_sb3.coachgan.experts.NormalizedPolicy`."""
 
     def act(_: np.ndarray, observations: Any) -> np.ndarray:
         return model.predict(observations, deterministic=True)[0]
