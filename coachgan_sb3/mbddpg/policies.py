@@ -72,8 +72,8 @@ class ValueCritic(BaseModel):
         net_arch: hidden layer sizes.
         features_extractor: network to extract features (a ``nn.Flatten()`` for vectors).
         features_dim: number of features.
-        normalizer: the statistics the observation is standardised with (shared, not owned:
-            V_target reads the same module as V, and it is not polyak-averaged).
+        normalizer: the statistics the observation is standardised with, shared: V_target
+            reads the same module as V (buffers only, which the polyak update leaves alone).
         activation_fn: activation function.
         normalize_images: whether to divide image observations by 255.
     """
