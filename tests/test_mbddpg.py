@@ -1,4 +1,6 @@
+import io
 import math
+import zipfile
 
 import gymnasium as gym
 import numpy as np
@@ -224,6 +226,35 @@ def test_save_load_round_trip(tmp_path):
     updates = loaded._n_updates
     loaded.learn(50, reset_num_timesteps=False)
     assert loaded.num_timesteps == 200 and loaded._n_updates == updates + 50
+
+
+def test_files_saved_before_the_shared_normalizer_load(tmp_path):
+    """A zip whose policy holds the statistics per network (G, V, V_target each a copy) loads
+    into the one normaliser and predicts the same."""
+    model = make_model()
+    model.learn(150)
+    path, old = tmp_path / "model.zip", tmp_path / "old.zip"
+    model.save(path)
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(old, "w") as dst:
+        for item in src.infolist():
+            content = src.read(item.filename)
+            if item.filename == "policy.pth":
+                state = torch.load(io.BytesIO(content), weights_only=True)
+                stats = {k: state.pop(f"normalizer.{k}") for k in ("obs.mean", "obs.std")}
+                deltas = {k: state.pop(f"normalizer.{k}") for k in ("delta.mean", "delta.std")}
+                for key in [k for k in state if ".normalizer." in k]:
+                    del state[key]
+                for net in ("critic", "critic_target", "dynamics"):
+                    state[f"{net}.obs_mean"], state[f"{net}.obs_std"] = stats.values()
+                state["dynamics.delta_mean"], state["dynamics.delta_std"] = deltas.values()
+                buffer = io.BytesIO()
+                torch.save(state, buffer)
+                content = buffer.getvalue()
+            dst.writestr(item, content)
+    loaded = ModelBasedDDPG.load(old)
+    assert same(model.policy.state_dict(), loaded.policy.state_dict())
+    observations = np.stack([loaded.observation_space.sample() for _ in range(8)])
+    np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
 
 
 def test_same_seed_same_weights():

@@ -16,6 +16,7 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
   appear under each of their keys in the state dict, all of them one tensor.
 """
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -166,6 +167,34 @@ class ScoreNetwork(nn.Module):
         return self.net(x)
 
 
+#: The normaliser's statistics as files saved before it was one module name them.
+_OLD_NORMALIZER_KEYS = {
+    "obs.mean": "dynamics.obs_mean",
+    "obs.std": "dynamics.obs_std",
+    "delta.mean": "dynamics.delta_mean",
+    "delta.std": "dynamics.delta_std",
+}
+
+
+def _shared_normalizer_keys(state_dict: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``state_dict`` with the statistics that G, V and V_target each held (all set from the
+    same replay buffer) under the keys of the one normaliser they now share."""
+    if "dynamics.obs_mean" not in state_dict:
+        return state_dict
+    old_keys = {
+        f"{net}.{stat}" for net in ("critic", "critic_target") for stat in ("obs_mean", "obs_std")
+    }
+    state = {
+        k: v
+        for k, v in state_dict.items()
+        if k not in old_keys | set(_OLD_NORMALIZER_KEYS.values())
+    }
+    for holder in ("", "critic.", "critic_target.", "dynamics."):
+        for new, old in _OLD_NORMALIZER_KEYS.items():
+            state[f"{holder}normalizer.{new}"] = state_dict[old]
+    return state
+
+
 class ModelBasedDDPGPolicy(BasePolicy):
     """Policy class (actor, value critic and model networks) for ModelBasedDDPG.
 
@@ -312,6 +341,12 @@ class ModelBasedDDPGPolicy(BasePolicy):
                 net.optimizer = torch.optim.Adam(  # type: ignore[assignment]
                     net.parameters(), lr=self.model_learning_rate, betas=CRITIC_ADAM_BETAS
                 )
+
+    def load_state_dict(
+        self, state_dict: Mapping[str, Any], strict: bool = True, assign: bool = False
+    ):
+        # Files saved before the one normaliser hold a copy of its statistics per network
+        return super().load_state_dict(_shared_normalizer_keys(state_dict), strict, assign)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
