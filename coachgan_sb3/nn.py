@@ -42,33 +42,49 @@ def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Ten
     return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
 
 
-def gradient_penalty(critic: nn.Module, real: torch.Tensor, fake: torch.Tensor) -> torch.Tensor:
-    """WGAN-GP penalty: (||grad critic(x)|| - 1)^2 at random points between real and fake."""
-    alpha = torch.rand(real.shape[0], 1, device=real.device)
-    mixed = (alpha * real + (1 - alpha) * fake).requires_grad_(True)
-    (grads,) = torch.autograd.grad(critic(mixed).sum(), mixed, create_graph=True)
-    return ((grads.norm(2, dim=1) - 1) ** 2).mean()
-
-
 def wgan_critic_step(
     critic: nn.Module,
     optimizer: torch.optim.Optimizer,
     real: torch.Tensor,
     fake: torch.Tensor,
     penalty_weight: float,
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """One WGAN-GP update of ``critic``: ascend critic(real) - critic(fake), the Wasserstein
-    estimate, less ``penalty_weight`` times :func:`gradient_penalty`.
+    condition: torch.Tensor | None = None,
+    eps: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One WGAN-GP update of ``critic`` (Gulrajani et al. 2017): minimise
+    ``critic(fake) - critic(real) + penalty_weight * (||grad critic(x_hat)|| - 1)^2`` at
+    ``x_hat = eps * real + (1 - eps) * fake``.
+
+    Args:
+        critic: the critic; it reads ``cat([condition, x])`` when a condition is given.
+        optimizer: the critic's optimizer.
+        real, fake: ``(B, d)`` samples.
+        penalty_weight: the gradient penalty's weight (lambda).
+        condition: ``(B, c)`` conditions of a conditional critic; the penalty then takes the
+            gradient with respect to the samples only (a condition is the same for both).
+        eps: ``(B, 1)`` interpolation weights; drawn uniformly if ``None``.
 
     Returns:
-        The loss and the Wasserstein estimate, detached.
+        The loss, the Wasserstein estimate ``mean critic(real) - mean critic(fake)`` and the
+        penalty, detached.
     """
-    wasserstein = critic(real).mean() - critic(fake).mean()
-    loss = -wasserstein + penalty_weight * gradient_penalty(critic, real, fake)
-    optimizer.zero_grad()
+    b = real.shape[0]
+    if eps is None:
+        eps = torch.rand(b, 1, device=real.device)
+    x_hat = (eps * real + (1 - eps) * fake).requires_grad_(True)
+    # Real, fake and interpolated rows in one forward pass: the nets are small, so the number
+    # of calls, not their size, sets the time.
+    samples = torch.cat([real, fake, x_hat])
+    inputs = samples if condition is None else torch.cat([condition.repeat(3, 1), samples], -1)
+    out = critic(inputs)
+    d_real, d_fake = out[:b].mean(), out[b : 2 * b].mean()
+    (grad,) = torch.autograd.grad(out[2 * b :].sum(), x_hat, create_graph=True)
+    penalty = ((grad.norm(dim=-1) - 1.0) ** 2).mean()
+    loss = d_fake - d_real + penalty_weight * penalty
+    optimizer.zero_grad(set_to_none=True)
     loss.backward()
     optimizer.step()
-    return loss.detach(), wasserstein.detach()
+    return loss.detach(), (d_real - d_fake).detach(), penalty.detach()
 
 
 @contextmanager

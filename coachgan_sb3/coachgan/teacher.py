@@ -23,7 +23,7 @@ from torch import nn
 from coachgan_envs.checks import check_fraction, check_int, check_ints, check_number
 from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.wrappers import ISVRecorder
-from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp
+from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp, wgan_critic_step
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
 
@@ -225,21 +225,12 @@ class ConditionalWGANGP(nn.Module):
         self, c_n: torch.Tensor, real: torch.Tensor, fake: torch.Tensor, eps: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """One critic update (eq. 4 and 5); returns ``(loss, d_real - d_fake, penalty)``."""
-        b = real.shape[0]
-        x_hat = (eps * real + (1 - eps) * fake).requires_grad_(True)
-        # Real, fake and interpolated rows in one forward pass: the nets are small, so the
-        # number of calls, not their size, sets the time.
-        out = self.critic(torch.cat([c_n.repeat(3, 1), torch.cat([real, fake, x_hat])], dim=-1))
-        d_real, d_fake = out[:b].mean(), out[b : 2 * b].mean()
-        (grad,) = torch.autograd.grad(out[2 * b :].sum(), x_hat, create_graph=True)
-        penalty = ((grad.norm(dim=-1) - 1.0) ** 2).mean()
-        loss = d_fake - d_real + self.gp_weight * penalty
-        self.critic_optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.critic_optimizer.step()
+        result = wgan_critic_step(
+            self.critic, self.critic_optimizer, real, fake, self.gp_weight, c_n, eps
+        )
         if self.averaged_critic is not None:
             self._update_averaged_critic()
-        return loss, d_real - d_fake, penalty
+        return result
 
     @torch.no_grad()
     def _update_averaged_critic(self) -> None:

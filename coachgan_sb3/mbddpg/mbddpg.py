@@ -450,7 +450,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 fake = torch.cat([inputs, self.dynamics(obs, actions)], dim=1)
             real = torch.cat([inputs, target], dim=1)
             for _ in range(self.transition_critic_steps):
-                critic_loss, wasserstein = wgan_critic_step(
+                critic_loss, wasserstein, _ = wgan_critic_step(
                     critic, critic.optimizer, real, fake, self.gradient_penalty_weight
                 )
             losses["transition_critic_loss"].append(critic_loss.item())
@@ -520,7 +520,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         idx = torch.randint(len(self.demonstrations), (len(replay_data.observations),)).numpy()
         expert = self.normalizer.obs(torch.as_tensor(self.demonstrations[idx], device=self.device))
         agent = self.normalizer.obs(replay_data.next_observations)
-        loss, wasserstein = wgan_critic_step(
+        loss, wasserstein, _ = wgan_critic_step(
             disc, disc.optimizer, expert, agent, self.gradient_penalty_weight
         )
         losses["demo_discriminator_loss"].append(loss.item())
