@@ -42,6 +42,28 @@ def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Ten
     return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
 
 
+def fit_regression(
+    net: nn.Module,
+    inputs: torch.Tensor,
+    targets: torch.Tensor,
+    n_steps: int,
+    batch_size: int,
+    learning_rate: float,
+    generator: torch.Generator,
+) -> None:
+    """Fit ``net(inputs) ~ targets`` by mean squared error: ``n_steps`` Adam steps on
+    minibatches drawn with ``generator``, the learning rate annealed to 0 on a cosine."""
+    optimizer = torch.optim.Adam(net.parameters(), lr=learning_rate)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
+    for _ in range(n_steps):
+        idx = torch.randint(inputs.shape[0], (batch_size,), generator=generator)
+        loss = ((net(inputs[idx]) - targets[idx]) ** 2).mean()
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        schedule.step()
+
+
 def wgan_critic_step(
     critic: nn.Module,
     optimizer: torch.optim.Optimizer,

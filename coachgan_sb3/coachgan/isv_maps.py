@@ -26,7 +26,7 @@ import torch
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
-from coachgan_sb3.nn import Standardizer, mlp
+from coachgan_sb3.nn import Standardizer, fit_regression, mlp
 from coachgan_sb3.serialization import build_module, module_spec
 
 #: Points of the arm :class:`AnalyticFK` can return, named as in
@@ -147,16 +147,9 @@ class LearnedFK(nn.Module):
             x_t[n_poses:],
         )
         self.output_norm.fit(train_x)
-        optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
-        for _ in range(n_steps):
-            idx = torch.randint(n_poses, (batch_size,), generator=gen)
-            pred = self.net(self._features(train_q[idx]))
-            loss = ((pred - self.output_norm(train_x[idx])) ** 2).mean()
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            schedule.step()
+        with torch.no_grad():
+            features, targets = self._features(train_q), self.output_norm(train_x)
+        fit_regression(self.net, features, targets, n_steps, batch_size, learning_rate, gen)
         with torch.no_grad():
             error = (self(None, test_q) - test_x).norm(dim=-1)
         return {

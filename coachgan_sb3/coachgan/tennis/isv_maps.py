@@ -13,7 +13,7 @@ from torch import nn
 
 from coachgan_envs.tennis.court import Court
 from coachgan_envs.tennis.interception import ball_paths, flight_substeps
-from coachgan_sb3.nn import Standardizer, as_float_tensor, mlp
+from coachgan_sb3.nn import Standardizer, as_float_tensor, fit_regression, mlp
 
 
 def free_flight_misses(
@@ -121,16 +121,10 @@ class ReboundPredictor(nn.Module):
         self.condition_norm.fit(c[train])
         self.position_norm.fit(p[train])
         self.output_norm.fit(v[train])
-        optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, n_steps)
-        for _ in range(n_steps):
-            idx = train[torch.randint(train.numel(), (batch_size,), generator=gen)]
-            inputs = torch.cat([self.condition_norm(c[idx]), self.position_norm(p[idx])], -1)
-            loss = ((self.net(inputs) - self.output_norm(v[idx])) ** 2).mean()
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            schedule.step()
+        with torch.no_grad():
+            inputs = torch.cat([self.condition_norm(c[train]), self.position_norm(p[train])], -1)
+            targets = self.output_norm(v[train])
+        fit_regression(self.net, inputs, targets, n_steps, batch_size, learning_rate, gen)
         with torch.no_grad():
             error = (self(c[val], p[val]) - v[val]).norm(dim=-1)
         return {
