@@ -26,7 +26,9 @@ lies towards the rim of the goal disc (the arm comes in from outside). On seed 0
 4-link students' median errors were 8.8 and 8.1 mm with ``final``, 11.8 and 13.0 mm with
 ``first``, their success 0.84 and 0.91 against 0.90 and 0.92.
 
-Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``. Usage::
+Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``, and per seed the expert's ISV
+dataset and the teacher (``OUT/seed<k>/isv_dataset.npz``, ``teacher.pt``), which
+``python -m benchmarks.coachgan_reacher_diagnostics`` reads. Usage::
 
     python -m benchmarks.coachgan_reacher --out runs/reacher             # ~6 min a seed
     python -m benchmarks.coachgan_reacher --out runs/reacher --seeds 2
@@ -94,7 +96,7 @@ PRESETS = {
 }
 
 
-def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
+def run_seed(seed: int, preset: Preset, isv: str, log, out: Path) -> tuple[dict, dict]:
     torch.manual_seed(seed)
     expert_env = gym.make(EXPERT_ENV_ID, n_links=EXPERT_LINKS)
     radius = expert_env.unwrapped.target_radius
@@ -131,6 +133,10 @@ def run_seed(seed: int, preset: Preset, isv: str, log) -> tuple[dict, dict]:
         teacher.fit, conditions, fingertips, preset.teacher_steps, generator=gen
     )
     extra["teacher_calibration"] = teacher.calibration
+    # What a rerun needs to diagnose this seed (benchmarks.coachgan_reacher_diagnostics)
+    artifacts = out / f"seed{seed}"
+    dataset.save(artifacts / "isv_dataset.npz")
+    teacher.save(artifacts / "teacher.pt")
 
     figures = {"held": held, "expert_fingertips": played.final_fingertip, "students": {}}
     for n_links in STUDENT_LINKS:
@@ -233,7 +239,9 @@ def main() -> None:
 
     per_seed, figures = [], None
     for seed in range(args.seeds):
-        result, figs = run_seed(seed, preset, args.isv, lambda msg: print(msg, flush=True))
+        result, figs = run_seed(
+            seed, preset, args.isv, lambda msg: print(msg, flush=True), args.out
+        )
         per_seed.append(result)
         figures = figures or figs
     summary = summarize(per_seed)

@@ -4,8 +4,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from helpers import ROOT, run_benchmark
+
+from coachgan_envs.datasets import GoalISVDataset
+from coachgan_sb3.coachgan import ConditionalWGANGP
 
 MODELS = (
     "expert",
@@ -54,6 +58,9 @@ def test_coachgan_reacher_smoke(tmp_path):
     assert results["student_3_links"]["train_seconds"]["mean"] > 0
     assert 0.0 <= results["student_4_links"]["analytic_success"]["mean"] <= 1.0
     assert results["isv"] == "first" and results["per_seed"][0]["extra"]["isv"]["n"] == 200
+    # What a rerun needs to diagnose the seed
+    assert len(GoalISVDataset.load(tmp_path / "seed0" / "isv_dataset.npz")) == 200
+    assert ConditionalWGANGP.load(tmp_path / "seed0" / "teacher.pt").fitted
     assert (tmp_path / "coachgan_reacher.png").stat().st_size > 10_000
 
 
@@ -65,3 +72,25 @@ def test_tennis_containment_counts_no_ball_outside(tmp_path):
     for row in rows.values():
         assert row["episodes"] > 0 and row["ball_left_court"] == 0
         assert sum(row["ends"].values()) == row["episodes"]
+
+
+def test_coachgan_reacher_diagnostics_reads_a_saved_teacher(tmp_path):
+    """On a teacher of fingertips that are exactly the goals, the diagnostics say how the
+    students miss, per student seed."""
+    goals = np.random.default_rng(0).uniform(-0.14, 0.14, size=(400, 2))
+    teacher = ConditionalWGANGP(2, 2, hidden=(16,))
+    teacher.fit(goals, goals, n_steps=30)
+    teacher.save(tmp_path / "run" / "teacher.pt")
+    args = ["-m", "benchmarks.coachgan_reacher_diagnostics", "--run", str(tmp_path / "run")]
+    args += ["--out", str(tmp_path), "--links", "3", "--student-seeds", "0", "1"]
+    subprocess.run(
+        [sys.executable, *args, "--steps", "20", "--goals", "30"],
+        check=True,
+        capture_output=True,
+        cwd=ROOT,
+    )
+    rows = json.loads((tmp_path / "diagnostics.json").read_text())["students"]
+    assert list(rows) == ["3 links, student seed 0", "3 links, student seed 1"]
+    for row in rows.values():
+        assert 0 <= row["missed"] <= 30 and 0.0 <= row["success"] <= 1.0
+        assert np.isfinite(row["verdict"]) and row["fake_expert_gap_m"] > 0.0
