@@ -150,6 +150,34 @@ def test_the_three_losses(teacher):
     )
 
 
+def test_distance_warmup_descends_the_distance_loss_first(teacher):
+    """``distance_warmup=k``: the first k steps are those of a ``loss="distance"`` student of
+    the same seed, the next ones are the student's own loss."""
+
+    def trained(steps, **kwargs):
+        student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=3, **kwargs)
+        return student.learn(steps).policy.state_dict()
+
+    def same(a, b):
+        return all(torch.equal(a[k], b[k]) for k in a)
+
+    warm = trained(30, distance_warmup=30)
+    assert same(warm, trained(30, loss="distance"))
+    assert not same(warm, trained(30))
+    assert not same(trained(40, distance_warmup=30), trained(40, loss="distance"))
+
+
+def test_verdict_is_the_teachers_score_of_the_students_isv(teacher):
+    held = LaunchRanges().sample(np.random.default_rng(2), 200)
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=teacher, seed=0)
+    before = student.verdict(held)
+    c, q = torch.as_tensor(held, dtype=torch.float32), student.sample_poses(held)
+    with torch.no_grad():
+        isv = student.isv_map(c, torch.as_tensor(q, dtype=torch.float32))
+        assert before == pytest.approx(teacher.score(c, isv).mean().item(), rel=1e-6)
+    assert student.learn(300).verdict(held) > before + 0.3
+
+
 def test_learned_isv_map_is_accepted_and_saved(teacher, tmp_path):
     fk = LearnedFK(ArmSpec.default(5), hidden=(32,))
     fk.fit(n_poses=2000, n_steps=200)
@@ -216,6 +244,12 @@ def small_teacher(condition_dim=5, sample_dim=2, **kwargs) -> ConditionalWGANGP:
             ValueError,
             r"latent_dim \(16\) must equal the teacher's \(8\)",
         ),
+        (
+            {"distance_warmup": 10, "teacher": small_teacher(latent_dim=8)},
+            ValueError,
+            r"distance_warmup > 0.*latent_dim \(16\) must equal the teacher's \(8\)",
+        ),
+        ({"distance_warmup": -1}, ValueError, "distance_warmup must be an integer >= 0"),
     ],
 )
 def test_bad_arguments_raise(kwargs, error, match):

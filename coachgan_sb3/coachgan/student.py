@@ -85,6 +85,11 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             interception): a critic's score is unbounded, and eq. 3 stops pushing a student
             as soon as its score reaches the expert's *average*, parking it on the rim of the
             region the critic prefers rather than at its centre.
+        distance_warmup: gradient steps (>= 0) that descend the ``"distance"`` loss before
+            ``loss`` takes over: they start the generator near the fake expert's solution for
+            every condition, where the critic's landscape alone can leave a generator, from
+            some initial weights, parked on the wrong region for part of the condition space
+            (``benchmarks.coachgan_reacher_diagnostics``). 0 (default): ``loss`` from the start.
         learning_rate: Adam learning rate, finite and > 0 (or a schedule, whose value at the
             start, progress 1, is checked).
         batch_size: (condition, noise) samples per gradient step, >= 1.
@@ -108,6 +113,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         teacher: ConditionalWGANGP | None = None,
         isv_map: nn.Module | str = "analytic",
         loss: str = "wgan",
+        distance_warmup: int = 0,
         learning_rate: float | Schedule = 1e-3,
         batch_size: int = 256,
         n_conditions: int = 4096,
@@ -124,6 +130,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         check_base_arguments(learning_rate, stats_window_size, verbose, seed)
         for name, value in (("batch_size", batch_size), ("n_conditions", n_conditions)):
             check_int(name, value)
+        check_int("distance_warmup", distance_warmup, minimum=0)
         if teacher is not None and not isinstance(teacher, ConditionalWGANGP):
             raise TypeError(f"teacher must be a ConditionalWGANGP, got {type(teacher).__name__}")
         if not (isinstance(isv_map, nn.Module) or isv_map == "analytic"):
@@ -148,6 +155,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         )
         self.teacher, self.isv_map = teacher, isv_map
         self.loss, self.batch_size, self.n_conditions = loss, batch_size, n_conditions
+        self.distance_warmup = distance_warmup
         self._conditions: torch.Tensor | None = None
         self.condition_slice: list[int] | None = None
         if self.env is not None:
@@ -302,9 +310,11 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
                 f"the isv_map gives ISV of size {isv.shape[-1]}, the teacher judges ISV of size "
                 f"{self.teacher.isv_dim} (its sample_dim, or its isv_transform's output size)"
             )
-        if self.loss == "distance" and self.teacher.latent_dim != self.policy.latent_dim:
+        uses_distance = self.loss == "distance" or self.distance_warmup > 0
+        if uses_distance and self.teacher.latent_dim != self.policy.latent_dim:
             raise ValueError(
-                f"loss='distance' feeds the same noise to student and fake expert: the policy's "
+                "the distance loss (loss='distance' or distance_warmup > 0) feeds the same "
+                "noise to student and fake expert: the policy's "
                 f"latent_dim ({self.policy.latent_dim}) must equal the teacher's "
                 f"({self.teacher.latent_dim})"
             )
@@ -342,6 +352,15 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             q = self.pose_to_joint_angles(policy.generate(c, z.to(policy.device)))
         return q.cpu().numpy().astype(np.float64)
 
+    def verdict(self, conditions: np.ndarray, seed: int = 0) -> float:
+        """The teacher's mean normalised score (1: as the expert's own ISV, 0: as uninformed
+        guesses) of the ISV of one sampled pose per condition (``sample_poses``): how well
+        the student pleases its teacher, without a step in any env."""
+        q = torch.as_tensor(self.sample_poses(conditions, seed=seed), device=self.device)
+        c = as_float_tensor(conditions, device=self.device)
+        with torch.no_grad():
+            return self.teacher.score(c, self.isv_map(c, q.float())).mean().item()
+
     def _draw_conditions(self) -> None:
         """Conditions from ``n_conditions`` env resets (the env is never stepped)."""
         obs = np.concatenate([self.env.reset() for _ in range(self.n_conditions)])
@@ -349,15 +368,17 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         self._conditions = torch.as_tensor(condition, dtype=torch.float32, device=self.device)
 
     def student_loss(
-        self, condition: torch.Tensor, z: torch.Tensor
+        self, condition: torch.Tensor, z: torch.Tensor, loss: str | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The loss of a batch and the teacher's normalised scores of its ISV."""
+        """The ``loss`` (the student's own if ``None``) of a batch and the teacher's normalised
+        scores of its ISV."""
+        loss = self.loss if loss is None else loss
         q = self.pose_to_joint_angles(self.policy.generate(condition, z))
         isv = self.isv_map(condition, q)
         score = self.teacher.score(condition, isv)
-        if self.loss == "normalized":
+        if loss == "normalized":
             return ((score - 1.0) ** 2).mean(), score
-        if self.loss == "wgan":
+        if loss == "wgan":
             return -score.mean(), score
         target = self.teacher.isv(condition, self.teacher.generate(condition, z))
         return ((isv - target) ** 2).sum(dim=-1).mean(), score
@@ -366,12 +387,13 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         losses, scores = [], []
-        for _ in range(gradient_steps):
+        for step in range(self._n_updates, self._n_updates + gradient_steps):
             idx = torch.randint(self._conditions.shape[0], (self.batch_size,), device=self.device)
             z = torch.randn(self.batch_size, self.policy.latent_dim, device=self.device)
+            mode = "distance" if step < self.distance_warmup else self.loss
             # The teacher and the ISV map pass gradients on but are not trained here.
             with frozen(self.teacher, self.isv_map):
-                loss, score = self.student_loss(self._conditions[idx], z)
+                loss, score = self.student_loss(self._conditions[idx], z, mode)
                 self.policy.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
             self.policy.optimizer.step()

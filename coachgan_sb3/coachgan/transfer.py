@@ -33,6 +33,9 @@ from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.student import CoachGANStudent
 from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
 
+#: Offset of the seed of the validation conditions of :func:`teach_student` from its seed.
+VALIDATION_SEED_OFFSET = 10_000
+
 #: Which episodes count: the name of a bool in the last ``info``, or a function of that info.
 Outcome = str | Callable[[dict[str, Any]], bool]
 
@@ -159,15 +162,34 @@ def teach_student(
     isv_map: nn.Module | str = "analytic",
     n_steps: int = 1500,
     seed: int = 0,
+    restarts: int = 1,
     **student_kwargs: Any,
 ) -> CoachGANStudent:
     """A :class:`CoachGANStudent` for ``env``'s arm, taught by ``teacher`` through ``isv_map``
     for ``n_steps`` gradient steps, never stepping ``env``; ``student_kwargs`` go to its
-    constructor."""
-    student = CoachGANStudent(
-        "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=seed, **student_kwargs
-    )
-    return student.learn(n_steps)
+    constructor.
+
+    With ``restarts`` > 1, that many students learn from seeds ``seed, seed + 1, ...`` and the
+    one the teacher scores highest (:meth:`CoachGANStudent.verdict`) on 512 validation
+    conditions drawn by ``env.reset()`` is returned: a generator can settle on the wrong region
+    for part of the condition space from some initial weights, and the teacher sees it
+    without a step in the env.
+    """
+    check_int("restarts", restarts)
+    students = [
+        CoachGANStudent(
+            "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=seed + k, **student_kwargs
+        ).learn(n_steps)
+        for k in range(restarts)
+    ]
+    if restarts == 1:
+        return students[0]
+    validation = []
+    for i in range(512):
+        env.reset(seed=seed + VALIDATION_SEED_OFFSET if i == 0 else None)
+        validation.append(np.array(env.unwrapped.condition, dtype=np.float64))
+    verdicts = [student.verdict(np.array(validation), seed=seed) for student in students]
+    return students[int(np.argmax(verdicts))]
 
 
 def score(
