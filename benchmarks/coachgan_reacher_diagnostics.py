@@ -15,6 +15,8 @@ For every (links, student seed) it reports:
 - ``fake_expert_gap_m``: median distance between the student's fingertips and the teacher's
   fake expert's (its generator) for the same goals and noise.
 
+``--distance-warmup N`` trains the students with ``CoachGANStudent(distance_warmup=N)``.
+
 Writes ``OUT/diagnostics.json``. Usage::
 
     python -m benchmarks.coachgan_reacher --out runs/reacher
@@ -42,11 +44,23 @@ VALIDATION_SEED = 99
 
 
 def diagnose(
-    teacher: ConditionalWGANGP, n_links: int, student_seed: int, steps: int, goals: np.ndarray
+    teacher: ConditionalWGANGP,
+    n_links: int,
+    student_seed: int,
+    steps: int,
+    goals: np.ndarray,
+    distance_warmup: int = 0,
 ) -> dict[str, float]:
     env = gym.make("PlanarReacher-v0", n_links=n_links, control="pose")
     fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
-    student = CoachGANStudent("MlpPolicy", env, teacher=teacher, isv_map=fk, seed=student_seed)
+    student = CoachGANStudent(
+        "MlpPolicy",
+        env,
+        teacher=teacher,
+        isv_map=fk,
+        seed=student_seed,
+        distance_warmup=distance_warmup,
+    )
     student.learn(steps)
     scores, tips = score_student(student, env, goals, student_seed, env_seed=HELD_OUT_SEED)
     radius, disc = env.unwrapped.distance_threshold, env.unwrapped.target_radius
@@ -86,13 +100,18 @@ def main() -> None:
     parser.add_argument("--student-seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument("--steps", type=int, default=STUDENT_STEPS)
     parser.add_argument("--goals", type=int, default=HELD_OUT)
+    parser.add_argument(
+        "--distance-warmup", type=int, default=0, help="CoachGANStudent's distance_warmup"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     teacher = ConditionalWGANGP.load(args.run / "teacher.pt")
     disc = gym.make("PlanarReacher-v0").unwrapped.target_radius
     goals = disc_goals(np.random.default_rng(HELD_OUT_SEED), args.goals, radius=disc)
     rows = {
-        f"{n} links, student seed {s}": diagnose(teacher, n, s, args.steps, goals)
+        f"{n} links, student seed {s}": diagnose(
+            teacher, n, s, args.steps, goals, args.distance_warmup
+        )
         for n in args.links
         for s in args.student_seeds
     }
