@@ -104,6 +104,7 @@ def record_isv(
         The conditions (``env.unwrapped.condition`` of each kept episode) and ISV columns.
     """
     check_int("n_episodes", n_episodes)
+    dim = arm_env_description(env, control=None).condition_dim
     columns = list(columns)
     if not columns:
         raise ValueError("columns must name at least one ISV entry of the env's info")
@@ -128,7 +129,6 @@ def record_isv(
         conditions.append(condition)
         for name in columns:
             rows[name].append(np.atleast_1d(np.asarray(info[name], dtype=np.float64)))
-    dim = arm_env_description(env, control=None).condition_dim
     return ISVSamples(
         condition=np.array(conditions).reshape(-1, dim),
         columns={
