@@ -3,6 +3,8 @@
 import json
 import subprocess
 import sys
+import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
@@ -33,3 +35,13 @@ def run_benchmark(name: str, out: Path, *args: str) -> dict:
         cwd=ROOT,
     )
     return json.loads((out / "results.json").read_text())
+
+
+def rewrite_zip_member(src: Path, dst: Path, member: str, edit: Callable[[bytes], bytes]) -> Path:
+    """Copy the zip file ``src`` to ``dst`` with ``member`` replaced by ``edit(its bytes)``: a
+    file as an older version of the package wrote it."""
+    with zipfile.ZipFile(src) as source, zipfile.ZipFile(dst, "w") as target:
+        for item in source.infolist():
+            content = source.read(item.filename)
+            target.writestr(item, edit(content) if item.filename == member else content)
+    return dst

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 from gymnasium import spaces
-from helpers import StepCounter
+from helpers import StepCounter, rewrite_zip_member
 
 import coachgan_envs  # noqa: F401  (registers the ids)
 from coachgan_envs.datasets import GOAL_SCHEMA, GoalISVDataset, ISVDataset, ISVDatasetError
@@ -164,15 +164,13 @@ def test_students_saved_before_condition_slice_still_load(tmp_path):
     assert student.condition_slice == [19, 24] and student.policy.condition_slice == (19, 24)
     path = tmp_path / "student.zip"
     student.save(path)
-    old = tmp_path / "old.zip"
-    with zipfile.ZipFile(path) as src, zipfile.ZipFile(old, "w") as dst:
-        for item in src.infolist():
-            content = src.read(item.filename)
-            if item.filename == "data":
-                data = json.loads(content)
-                del data["condition_slice"]
-                content = json.dumps(data).encode()
-            dst.writestr(item, content)
+
+    def without_condition_slice(content: bytes) -> bytes:
+        data = json.loads(content)
+        del data["condition_slice"]
+        return json.dumps(data).encode()
+
+    old = rewrite_zip_member(path, tmp_path / "old.zip", "data", without_condition_slice)
     with zipfile.ZipFile(old) as archive:
         assert "condition_slice" not in json.loads(archive.read("data"))
     loaded = CoachGANStudent.load(old)
@@ -190,18 +188,18 @@ def test_students_saved_with_the_old_tool_names_still_load(tmp_path):
     env = gym.make("PlanarReacher-v0", n_links=3, control="pose")
     fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
     student = CoachGANStudent("MlpPolicy", env, isv_map=fk, seed=0)
-    path, old = tmp_path / "student.zip", tmp_path / "old.zip"
+    path = tmp_path / "student.zip"
     student.save(path)
-    with zipfile.ZipFile(path) as src, zipfile.ZipFile(old, "w") as dst:
-        for item in src.infolist():
-            content = src.read(item.filename)
-            if item.filename == "data":
-                text = content.decode()
-                for new, former in [("tool_length", "bat_length"), ("tool_radius", "bat_radius")]:
-                    text = text.replace(f'"{new}"', f'"{former}"')
-                content = text.replace('"tool_tip"', '"bat_tip"').encode()
-                assert "tool_" not in content.decode()
-            dst.writestr(item, content)
+
+    def old_names(content: bytes) -> bytes:
+        text = content.decode()
+        for new, former in [("tool_length", "bat_length"), ("tool_radius", "bat_radius")]:
+            text = text.replace(f'"{new}"', f'"{former}"')
+        text = text.replace('"tool_tip"', '"bat_tip"')
+        assert "tool_" not in text
+        return text.encode()
+
+    old = rewrite_zip_member(path, tmp_path / "old.zip", "data", old_names)
     for loaded in (CoachGANStudent.load(old), CoachGANStudent.load(old, env=env)):
         assert loaded.arm == env.unwrapped.arm and loaded.isv_map.point == "tool_tip"
     obs = np.stack([env.reset(seed=s)[0] for s in range(5)])

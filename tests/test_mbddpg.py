@@ -1,11 +1,11 @@
 import io
 import math
-import zipfile
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from helpers import rewrite_zip_member
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 
@@ -233,24 +233,23 @@ def test_files_saved_before_the_shared_normalizer_load(tmp_path):
     into the one normaliser and predicts the same."""
     model = make_model()
     model.learn(150)
-    path, old = tmp_path / "model.zip", tmp_path / "old.zip"
+    path = tmp_path / "model.zip"
     model.save(path)
-    with zipfile.ZipFile(path) as src, zipfile.ZipFile(old, "w") as dst:
-        for item in src.infolist():
-            content = src.read(item.filename)
-            if item.filename == "policy.pth":
-                state = torch.load(io.BytesIO(content), weights_only=True)
-                stats = {k: state.pop(f"normalizer.{k}") for k in ("obs.mean", "obs.std")}
-                deltas = {k: state.pop(f"normalizer.{k}") for k in ("delta.mean", "delta.std")}
-                for key in [k for k in state if ".normalizer." in k]:
-                    del state[key]
-                for net in ("critic", "critic_target", "dynamics"):
-                    state[f"{net}.obs_mean"], state[f"{net}.obs_std"] = stats.values()
-                state["dynamics.delta_mean"], state["dynamics.delta_std"] = deltas.values()
-                buffer = io.BytesIO()
-                torch.save(state, buffer)
-                content = buffer.getvalue()
-            dst.writestr(item, content)
+
+    def per_network_statistics(content: bytes) -> bytes:
+        state = torch.load(io.BytesIO(content), weights_only=True)
+        stats = {k: state.pop(f"normalizer.{k}") for k in ("obs.mean", "obs.std")}
+        deltas = {k: state.pop(f"normalizer.{k}") for k in ("delta.mean", "delta.std")}
+        for key in [k for k in state if ".normalizer." in k]:
+            del state[key]
+        for net in ("critic", "critic_target", "dynamics"):
+            state[f"{net}.obs_mean"], state[f"{net}.obs_std"] = stats.values()
+        state["dynamics.delta_mean"], state["dynamics.delta_std"] = deltas.values()
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        return buffer.getvalue()
+
+    old = rewrite_zip_member(path, tmp_path / "old.zip", "policy.pth", per_network_statistics)
     loaded = ModelBasedDDPG.load(old)
     assert same(model.policy.state_dict(), loaded.policy.state_dict())
     observations = np.stack([loaded.observation_space.sample() for _ in range(8)])
