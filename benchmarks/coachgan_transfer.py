@@ -256,14 +256,30 @@ def run_seed(
 
 
 def _expert_contact(expert, env: Tennis2DEnv, condition: np.ndarray) -> np.ndarray:
-    """Where the expert's bat is when it meets this ball (NaN if it misses)."""
+    """Where the expert's bat is when it intercepts this ball (NaN if it misses)."""
     obs, _ = env.reset(options={"condition": condition})
     info = {}
     for _ in range(max_episode_steps(env)):
         obs, _, terminated, _, info = env.step(expert.predict(obs)[0])
         if terminated:
             break
-    return info.get("bat_position", np.full(2, np.nan))
+    return info["bat_position"] if info["intercepted"] else np.full(2, np.nan)
+
+
+def _shown_launches(expert, env: Tennis2DEnv, held: np.ndarray, n: int = 2, tries: int = 50):
+    """The first ``n`` held-out launches the expert intercepts, with its bat at contact; the
+    first launches (bat NaN: "expert missed") where it intercepts fewer of the first ``tries``."""
+    contacts = [(c, _expert_contact(expert, env, c)) for c in held[:tries]]
+    hits = [(c, bat) for c, bat in contacts if np.all(np.isfinite(bat))]
+    return (hits + [pair for pair in contacts if not np.all(np.isfinite(pair[1]))])[:n]
+
+
+def _mark_expert(ax, bat: np.ndarray, **style) -> None:
+    """The expert's bat at contact, or a note that the expert missed this ball."""
+    if np.all(np.isfinite(bat)):
+        ax.plot(*bat, **style)
+    else:
+        ax.text(0.02, 0.95, "expert missed this ball", transform=ax.transAxes, va="top")
 
 
 def make_figures(figs: dict, summary: dict, out: Path) -> None:
@@ -282,11 +298,11 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
 
     court = Court()
     env4 = Tennis2DEnv(n_joints=EXPERT_JOINTS, control="pose")
-    expert_bat = [_expert_contact(figs["expert"], env4, c) for c in held[:2]]
+    shown = _shown_launches(figs["expert"], env4, held)
     xs, ys = np.meshgrid(np.linspace(0.8, 4.2, 140), np.linspace(0.0, 2.2, 90))
     grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    for ax, c, bat in zip(axes, held[:2], expert_bat, strict=True):
+    for ax, (c, bat) in zip(axes, shown, strict=True):
         ct = torch.as_tensor(np.repeat(c[None], len(grid), 0), dtype=torch.float32)
         with torch.no_grad():
             score = teacher.score(ct, torch.as_tensor(grid, dtype=torch.float32)).numpy()
@@ -294,7 +310,9 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
         ax.pcolormesh(xs, ys, score.reshape(xs.shape), cmap="viridis", shading="auto")
         path = ball_paths(c[None], court, 400)[:, 0]
         ax.plot(path[:, 0], path[:, 1], "w--", lw=1, label="ball path")
-        ax.plot(*bat, "o", color="lime", mec="k", label="expert bat at contact")
+        _mark_expert(
+            ax, bat, marker="o", ls="", color="lime", mec="k", label="expert bat at contact"
+        )
         ax.set_xlim(0.8, 4.2)
         ax.set_ylim(0, 2.2)
         ax.set_aspect("equal")
@@ -304,7 +322,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
     save_figure(fig, out / "fig7_teacher_map.png", dpi=120)
 
     arm5 = ArmSpec.default(STUDENT_JOINTS)
-    c = held[0]
+    c, bat = shown[0]
     fig, ax = plt.subplots(figsize=(7, 4))
     path = ball_paths(c[None], court, 400)[:, 0]
     ax.plot(path[:, 0], path[:, 1], "k--", lw=1, label="ball path")
@@ -318,7 +336,7 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
         q = figs["students"][name].sample_poses(np.repeat(c[None], 2048, 0), seed=1)
         pos = arm5.tool_position(q)
         ax.scatter(pos[:, 0], pos[:, 1], s=2, alpha=0.3, color=colour, label=name)
-    ax.plot(*expert_bat[0], "*", ms=14, color="lime", mec="k", label="expert")
+    _mark_expert(ax, bat, marker="*", ls="", ms=14, color="lime", mec="k", label="expert")
     ax.set_aspect("equal")
     ax.set_xlim(0.5, 4.2)
     ax.set_ylim(0, 2.2)

@@ -39,11 +39,16 @@ def mean_bars(
     **bar_kwargs: Any,
 ) -> tuple[list[float], list[float]]:
     """One bar per model of ``summary`` (:func:`benchmarks.harness.aggregate`'s): ``metric``'s
-    mean over the seeds, with its standard deviation as error bar; ticks named ``labels``
-    (default the model names). Returns the means and the standard deviations."""
+    mean over the seeds, with its standard deviation as error bar and, with several seeds,
+    each seed's value as a dot; ticks named ``labels`` (default the model names). Returns the
+    means and the standard deviations."""
     names = list(summary)
     means = [summary[n][metric]["mean"] for n in names]
     stds = [summary[n][metric]["std"] for n in names]
     ax.bar(range(len(names)), means, yerr=stds if error_bars else None, **bar_kwargs)
+    for i, name in enumerate(names):
+        per_seed = summary[name][metric].get("per_seed", [])
+        if error_bars and len(per_seed) > 1:
+            ax.plot([i] * len(per_seed), per_seed, "k.", ms=4, zorder=3)
     ax.set_xticks(range(len(names)), names if labels is None else labels)
     return means, stds

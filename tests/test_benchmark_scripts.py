@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 from helpers import ROOT, run_benchmark
 
+from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
+from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
+from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_sb3.coachgan import ConditionalWGANGP
 
 MODELS = (
@@ -94,3 +97,33 @@ def test_coachgan_reacher_diagnostics_reads_a_saved_teacher(tmp_path):
     for row in rows.values():
         assert 0 <= row["missed"] <= 30 and 0.0 <= row["success"] <= 1.0
         assert np.isfinite(row["verdict"]) and row["fake_expert_gap_m"] > 0.0
+
+
+class _HoldPose:
+    """An "expert" that commands one pose whatever the ball."""
+
+    def __init__(self, action: np.ndarray) -> None:
+        self.action = action
+
+    def predict(self, obs, deterministic=True):
+        return self.action, None
+
+
+def test_transfer_figures_show_launches_the_expert_intercepted():
+    env = Tennis2DEnv(n_joints=4, control="pose")
+    rng = np.random.default_rng(0)
+    held = LaunchRanges().sample(rng, 30)
+    poses, found = find_intercepting_poses(env.arm, held[5:6], rng)
+    assert found[0]
+    # Holding the pose that intercepts launch 5 intercepts few others: launch 5 is shown first
+    expert = _HoldPose(env.arm.normalize(poses[0]).astype(np.float32))
+    shown = _shown_launches(expert, env, held)
+    hits = [i for i, c in enumerate(held) if np.all(np.isfinite(_expert_contact(expert, env, c)))]
+    assert 5 in hits and len(shown) == 2
+    np.testing.assert_array_equal(shown[0][0], held[hits[0]])
+    assert np.all(np.isfinite(shown[0][1]))
+    # An expert that misses every ball: the first launches, marked as missed (NaN)
+    folded = _HoldPose(np.full(4, -1.0, dtype=np.float32))
+    missed = _shown_launches(folded, env, held)
+    np.testing.assert_array_equal([c for c, _ in missed], held[:2])
+    assert all(np.isnan(bat).all() for _, bat in missed)
