@@ -7,6 +7,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
 from coachgan_envs import LaunchRanges, Tennis2DEnv
+from coachgan_sb3.coachgan import CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.tennis.evaluation import play_policy
 from coachgan_sb3.coachgan.tennis.expert import (
@@ -14,6 +15,7 @@ from coachgan_sb3.coachgan.tennis.expert import (
     make_tennis_vec_env,
     train_expert,
 )
+from coachgan_sb3.coachgan.tennis.isv_data import record_isv
 
 
 def launches(n: int = 12) -> np.ndarray:
@@ -58,3 +60,26 @@ def test_keep_best_restores_the_weights_and_statistics_of_the_best_evaluation():
     for name, value in model.policy.state_dict().items():
         assert torch.equal(value, candidates[best][1][name])
     np.testing.assert_array_equal(venv.obs_rms.mean, candidates[best][2])
+
+
+def test_the_tennis_transfer_repeats_bit_for_bit():
+    """Same seed, same numbers: a short version of the main job (expert, ISV dataset, teacher,
+    student) run twice in one process gives identical data, weights and poses."""
+
+    def transfer():
+        torch.manual_seed(0)
+        expert = train_expert(
+            512, n_envs=2, seed=0, validation_launches=6, eval_freq=256, n_steps=128, batch_size=64
+        )
+        data = record_isv(expert, 30, seed=1, n_envs=2)
+        teacher = ConditionalWGANGP(5, 2, hidden=(16,))
+        rows = data.intercepted_only()
+        teacher.fit(rows.condition, rows.bat_position, n_steps=10)
+        env = Tennis2DEnv(n_joints=5, control="pose")
+        student = CoachGANStudent("MlpPolicy", env, teacher=teacher, seed=0).learn(10)
+        return data, student.sample_poses(launches(), seed=0)
+
+    (first_data, first_poses), (second_data, second_poses) = transfer(), transfer()
+    assert first_data.equals(second_data) and len(first_data) == 30
+    assert first_data.intercepted.sum() >= 2  # the teacher had contacts to learn from
+    np.testing.assert_array_equal(first_poses, second_poses)
