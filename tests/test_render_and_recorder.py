@@ -3,8 +3,10 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import imageio_ffmpeg
 import numpy as np
 import pytest
+from gymnasium.wrappers import RecordVideo
 
 from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.registration import ENVS
@@ -94,6 +96,23 @@ def test_every_env_checks_render_mode_and_actions_alike(env_id):
     with pytest.raises(ValueError, match="action must be finite"):
         env.step(np.full(n, np.nan))
     env.close()
+
+
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_record_video_writes_an_episode_of_every_env(env_id, tmp_path):
+    """Gymnasium's RecordVideo (MoviePy, the video extra) writes an mp4 of the episode's frames."""
+    env = gym.make(env_id, render_mode="rgb_array", max_episode_steps=12)
+    env = RecordVideo(env, str(tmp_path), episode_trigger=lambda _: True, disable_logger=True)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    done, steps = False, 0
+    while not done:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        done, steps = terminated or truncated, steps + 1
+    env.close()
+    (video,) = tmp_path.glob("*.mp4")
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert steps <= frames <= steps + 1  # a frame a step (and the reset's)
 
 
 def test_recorder_rows_match_the_episode_infos(tmp_path):
