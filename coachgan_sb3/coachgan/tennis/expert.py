@@ -18,11 +18,11 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from coachgan_envs.tennis.court import LaunchRanges
 from coachgan_envs.tennis.env import Tennis2DEnv
@@ -49,14 +49,11 @@ PPO_KWARGS: dict[str, Any] = {
 
 def make_tennis_vec_env(
     n_envs: int = 8, seed: int = 0, n_joints: int = 4, **env_kwargs: Any
-) -> DummyVecEnv:
-    """``n_envs`` Tennis2D envs, each inside an :class:`ISVRecorder`, seeded ``seed + i``."""
+) -> VecEnv:
+    """``n_envs`` Tennis2D envs of the recipe (:data:`EXPERT_ENV_KWARGS`, then ``env_kwargs``),
+    each inside an :class:`ISVRecorder`, seeded ``seed + i``: SB3's ``make_vec_env``."""
     kwargs = {**EXPERT_ENV_KWARGS, "n_joints": n_joints, **env_kwargs}
-    venv = DummyVecEnv(
-        [lambda: ISVRecorder(gym.make("Tennis2D-v0", **kwargs)) for _ in range(n_envs)]
-    )
-    venv.seed(seed)
-    return venv
+    return make_vec_env("Tennis2D-v0", n_envs, seed, env_kwargs=kwargs, wrapper_class=ISVRecorder)
 
 
 #: Seed of the validation launches of :func:`train_expert` (the transfer benchmark's held-out
