@@ -39,9 +39,10 @@ class Court:
     (the ball centre closer than ``ball_radius`` to the line, or past it): the ball moves in a
     straight line within a step, so the env finds where it crossed exactly and ends the episode
     there, at any speed. Only the arm's contacts are pymunk's, found where the ball overlaps a
-    link or the bat at the end of a physics step: a ball moving less than ``ball_radius`` plus
-    the arm's thinnest radius per physics step (:meth:`max_ball_speed`) cannot pass through a
-    held arm, which bounds the launches (:func:`check_launches`).
+    link or the bat at the end of a physics step: a ball moving less than
+    :meth:`contact_margin` per physics step cannot pass through a held arm, which bounds the
+    launches (:meth:`max_ball_speed`, :func:`check_launches`), and the env adds physics steps
+    while a link near the ball moves fast, to keep their relative motion under it.
     """
 
     width: float = 4.2
@@ -67,10 +68,15 @@ class Court:
     def substep_dt(self) -> float:
         return self.dt / self.substeps
 
+    def contact_margin(self, arm: ArmSpec) -> float:
+        """``ball_radius`` plus ``arm``'s thinnest radius (m): moving less than this relative
+        to the arm per physics step, the ball cannot pass through a link or the bat."""
+        return self.ball_radius + min(arm.link_radius, arm.tool_radius)
+
     def max_ball_speed(self, arm: ArmSpec) -> float:
         """Fastest ball (m/s) whose contacts with a held ``arm`` the physics step resolves: it
-        moves at most ``ball_radius`` plus the arm's thinnest radius per physics step."""
-        return (self.ball_radius + min(arm.link_radius, arm.tool_radius)) / self.substep_dt
+        moves at most :meth:`contact_margin` per physics step."""
+        return self.contact_margin(arm) / self.substep_dt
 
 
 def check_launches(

@@ -144,12 +144,14 @@ class Tennis2DEnv(gym.Env):
     - ``alpha`` (0.01), ``beta`` (1.0), ``gamma`` (2.0), ``height_threshold`` (0.3 m): reward
       constants of eq. 6; ``contact_bonus`` (0.0): reward for intercepting the ball.
     - ``max_joint_speed`` (8.0 rad/s): the speed of a joint at action 1 (velocity control), the
-      controller's speed limit (pose control). Any finite speed keeps the ball in the court; the
-      arm's contacts are resolved at the end of each physics step, so a bat swung faster than
-      its contact width (about 0.12 m) per physics step can pass by a ball it would have hit.
+      controller's speed limit (pose control). Any finite speed keeps the ball in the court, and
+      while a link that can reach the ball moves fast the control step takes more physics
+      steps, so that no point of the arm moves more than a contact margin (ball radius plus the
+      arm's thinnest radius) relative to the ball per physics step.
     - ``reset_noise_scale`` (0.05 rad): uniform noise added to the rest pose (arm straight up)
       at reset.
-    - ``physics_substeps`` (5): pymunk steps per 0.02 s control step.
+    - ``physics_substeps`` (5): pymunk steps per 0.02 s control step, at the least (see
+      ``max_joint_speed``).
 
     ``reset(options=...)`` accepts ``"condition"`` (a launch condition to use instead of a random
     one) and ``"joint_angles"`` (the initial pose instead of the noisy rest pose).
@@ -252,7 +254,7 @@ class Tennis2DEnv(gym.Env):
         extents = [length + arm.link_radius for length in arm.link_lengths]
         extents[-1] += arm.tool_length + arm.tool_radius - arm.link_radius
         self._link_extents = extents
-        self._contact_margin = self.court.max_ball_speed(arm) * self.court.substep_dt
+        self._contact_margin = self.court.contact_margin(arm)
         self._condition = self.launch_ranges.low.copy()
         # The ball's path over (at most) an episode, for the renderer.
         self._trail: deque[tuple[float, float]] = deque(maxlen=max_episode_steps("Tennis2D-v0"))
@@ -292,7 +294,7 @@ class Tennis2DEnv(gym.Env):
         # The spatial hash is rebuilt every step, so unlike the default tree it has no history.
         space.use_spatial_hash(0.7, 64)
         # The court's boundaries are not pymunk shapes: a thin segment lets a fast ball pass in
-        # one physics step. ``_boundary_crossing`` tests them as half-planes after every step.
+        # one physics step. ``step`` tests them as half-planes after every physics step.
         self._space = space
         links = []
         for i, length in enumerate(arm.link_lengths):
