@@ -75,6 +75,15 @@ def _acting(expert: Any) -> Any:
     return expert
 
 
+def _play(env: gym.Env, obs: Any, act: Callable[[Any], Any]) -> dict[str, Any]:
+    """Play the episode ``env``'s last reset started (at ``obs``) to its end with ``act``;
+    the ``info`` of its last step."""
+    while True:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        if terminated or truncated:
+            return info
+
+
 def record_isv(
     expert: Any,
     env: gym.Env,
@@ -113,12 +122,7 @@ def record_isv(
     for episode in range(n_episodes):
         obs, _ = env.reset(seed=seed if episode == 0 else None)
         condition = np.array(env.unwrapped.condition, dtype=np.float64)
-        info, done = {}, False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(
-                act.predict(obs, deterministic=deterministic)[0]
-            )
-            done = terminated or truncated
+        info = _play(env, obs, lambda o: act.predict(o, deterministic=deterministic)[0])
         if not kept(info):
             continue
         missing = [name for name in columns if name not in info]
@@ -218,9 +222,5 @@ def score(
     judge, wins = _outcome(success), 0
     for i, (condition, policy) in enumerate(zip(conditions, policies, strict=True)):
         obs, _ = env.reset(seed=seed if i == 0 else None, options={"condition": condition})
-        info, done = {}, False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            done = terminated or truncated
-        wins += judge(info)
+        wins += judge(_play(env, obs, policy))
     return wins / len(conditions)
