@@ -71,8 +71,6 @@ def diagnose(
         with torch.no_grad():
             return teacher.score(c, x).numpy().ravel()
 
-    q = student.sample_poses(validation, seed=student_seed)
-    verdict = teacher_scores(validation, env.unwrapped.arm.forward_kinematics(q).tool_tip)
     missed = np.linalg.norm(tips - goals, axis=1) > radius
     gen = torch.Generator().manual_seed(student_seed)
     with torch.no_grad():
@@ -80,7 +78,7 @@ def diagnose(
         fake = teacher.generate(torch.as_tensor(goals, dtype=torch.float32), z).numpy()
     return {
         "success": scores["success"],
-        "verdict": float(verdict.mean()),
+        "verdict": student.verdict(validation, seed=student_seed),
         "missed": int(missed.sum()),
         "missed_score_at_student": float(teacher_scores(goals, tips)[missed].mean())
         if missed.any()
