@@ -1,12 +1,14 @@
-"""CoachGAN on the planar reachers: a 2-link expert teaches 3-link and 4-link students.
+"""CoachGAN on the planar reachers: a 2-link expert teaches students of 3 to 6 links.
 
 For every seed: train the 2-link expert with SB3 (SAC with hindsight experience replay on
 ``PlanarReacherGoal-v0``, torque control, its sparse reward:
 :mod:`coachgan_sb3.coachgan.reacher.expert`), record its ISV dataset
 (:class:`~coachgan_envs.wrappers.GoalISVRecorder`) on random goals, train the teacher (a
 conditional WGAN-GP on (goal, fingertip at the goal) pairs) and, through
-:class:`~coachgan_sb3.CoachGANStudent` with the analytic fingertip kinematics, a 3-link and a
-4-link student that never step their env.
+:class:`~coachgan_sb3.CoachGANStudent` with the analytic fingertip kinematics
+(:func:`~coachgan_sb3.coachgan.transfer.teach_student`: four starts screened for 500 steps by
+the teacher's verdict, the best one trained on), students of 3, 4, 5 and 6 equal links and of
+3 and 5 unequal links, 0.2 m in all as the expert's, that never step their env.
 
 Success, on the same held-out goals for every model (drawn like the env's targets, uniform in
 the disc of radius 0.2 m), with PlanarReacherGoal's radius of 0.02 m:
@@ -30,7 +32,7 @@ Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``, and per seed the e
 dataset and the teacher (``OUT/seed<k>/isv_dataset.npz``, ``teacher.pt``), which
 ``python -m benchmarks.coachgan_reacher_diagnostics`` reads. Usage::
 
-    python -m benchmarks.coachgan_reacher --out runs/reacher             # ~6 min a seed
+    python -m benchmarks.coachgan_reacher --out runs/reacher             # ~8 min a seed
     python -m benchmarks.coachgan_reacher --out runs/reacher --seeds 2
 """
 
@@ -57,7 +59,7 @@ from benchmarks.harness import (
     timed,
     write_json,
 )
-from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
+from coachgan_sb3 import AnalyticFK, ConditionalWGANGP
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.reacher.evaluation import (
     disc_goals,
@@ -71,9 +73,18 @@ from coachgan_sb3.coachgan.reacher.expert import (
     VEC_NORMALIZE_KWARGS,
     train_expert,
 )
+from coachgan_sb3.coachgan.transfer import teach_student
 
 EXPERT_LINKS = 2
-STUDENT_LINKS = (3, 4)
+#: Student arms: name -> link lengths (m), each 0.2 m in all, the expert's reach.
+STUDENT_ARMS = {
+    "3_links": (0.2 / 3,) * 3,
+    "4_links": (0.05,) * 4,
+    "5_links": (0.04,) * 5,
+    "6_links": (0.2 / 6,) * 6,
+    "3_unequal_links": (0.1, 0.06, 0.04),
+    "5_unequal_links": (0.06, 0.05, 0.04, 0.03, 0.02),
+}
 HELD_OUT_SEED = 12_345
 
 
@@ -83,15 +94,28 @@ class Preset:
     isv_episodes: int
     teacher_steps: int
     student_steps: int
+    restarts: int
+    screen_steps: int
     held_out: int = 500
 
 
 PRESETS = {
     "smoke": Preset(
-        expert_steps=1500, isv_episodes=200, teacher_steps=20, student_steps=20, held_out=20
+        expert_steps=1500,
+        isv_episodes=200,
+        teacher_steps=20,
+        student_steps=20,
+        restarts=2,
+        screen_steps=10,
+        held_out=20,
     ),
     "default": Preset(
-        expert_steps=20_000, isv_episodes=2000, teacher_steps=1500, student_steps=4000
+        expert_steps=20_000,
+        isv_episodes=2000,
+        teacher_steps=1500,
+        student_steps=8000,
+        restarts=4,
+        screen_steps=500,
     ),
 }
 
@@ -139,24 +163,33 @@ def run_seed(seed: int, preset: Preset, isv: str, log, out: Path) -> tuple[dict,
     teacher.save(artifacts / "teacher.pt")
 
     figures = {"held": held, "expert_fingertips": played.final_fingertip, "students": {}}
-    for n_links in STUDENT_LINKS:
-        env = gym.make("PlanarReacher-v0", n_links=n_links, control="pose")
-        student = CoachGANStudent(
-            "MlpPolicy",
-            env,
-            teacher=teacher,
-            isv_map=AnalyticFK(env.unwrapped.arm, point="tool_tip"),
-            seed=seed,
+    for arm_name, lengths in STUDENT_ARMS.items():
+        env = gym.make(
+            "PlanarReacher-v0", n_links=len(lengths), link_lengths=lengths, control="pose"
         )
-        name = f"student_{n_links}_links"
+        fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
+        name = f"student_{arm_name}"
+        untrained = teach_student(env, teacher, fk, n_steps=0, seed=seed)
         results[f"untrained_{name}"], _ = score_student(
-            student, env, held, seed, env_seed=HELD_OUT_SEED
+            untrained, env, held, seed, env_seed=HELD_OUT_SEED
         )
         seconds[f"untrained_{name}"] = 0.0
-        log(f"[seed {seed}] {name}: {preset.student_steps} steps")
-        _, seconds[name] = timed(student.learn, preset.student_steps)
+        log(
+            f"[seed {seed}] {name}: {preset.restarts} starts x {preset.screen_steps} steps, "
+            f"the best to {preset.student_steps}"
+        )
+        student, seconds[name] = timed(
+            teach_student,
+            env,
+            teacher,
+            fk,
+            n_steps=preset.student_steps,
+            seed=seed,
+            restarts=preset.restarts,
+            screen_steps=preset.screen_steps,
+        )
         results[name], tips = score_student(student, env, held, seed, env_seed=HELD_OUT_SEED)
-        figures["students"][n_links] = (env.unwrapped.arm, student, tips)
+        figures["students"][arm_name] = (env.unwrapped.arm, student, tips)
         log(f"  {name}: {results[name]}")
     return {"results": results, "seconds": seconds, "extra": extra}, figures
 
@@ -175,29 +208,30 @@ def summarize(per_seed: list[dict]) -> dict[str, dict]:
 def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     plt = pyplot()
     held, radius = figs["held"], 0.02
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.2))
     ax = axes[0]
-    colours = {3: "tab:blue", 4: "tab:orange"}
-    for k, goal in enumerate(held[:6]):
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]  # 10 colours, 6 arms
+    colours = dict(zip(figs["students"], cycle, strict=False))
+    for k, goal in enumerate(held[:4]):
         ax.add_patch(plt.Circle(goal, radius, color="tab:red", alpha=0.25))
         ax.plot(*goal, "x", color="tab:red")
-        for n_links, (arm, student, _) in figs["students"].items():
-            q = student.sample_poses(goal[None], seed=k)[0]
-            joints = arm.forward_kinematics(q).joints
-            tip = arm.forward_kinematics(q).tool_tip
-            line = np.vstack([joints, tip])
-            ax.plot(*line.T, "-o", ms=2, lw=1.2, color=colours[n_links], alpha=0.8)
+        for name, (arm, student, _) in figs["students"].items():
+            kinematics = arm.forward_kinematics(student.sample_poses(goal[None], seed=k)[0])
+            line = np.vstack([kinematics.joints, kinematics.tool_tip])
+            label = name.replace("_", " ") if k == 0 else None
+            ax.plot(*line.T, "-o", ms=2, lw=1.2, color=colours[name], alpha=0.8, label=label)
     ax.add_patch(plt.Circle((0, 0), 0.2, fill=False, ls="--", color="0.5"))
     ax.set_aspect("equal")
     ax.set_xlim(-0.23, 0.23)
     ax.set_ylim(-0.23, 0.23)
-    ax.set_title("Student poses for six held-out goals (3 links blue, 4 orange)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("Student poses for four held-out goals")
 
     ax = axes[1]
     ax.add_patch(plt.Circle((0, 0), 1000 * radius, fill=False, color="tab:red", lw=1.5))
     offsets = {"expert (final fingertip)": (figs["expert_fingertips"], "k")}
-    for n_links, (_, _, tips) in figs["students"].items():
-        offsets[f"{n_links}-link student"] = (tips, colours[n_links])
+    for name, (_, _, tips) in figs["students"].items():
+        offsets[name.replace("_", " ")] = (tips, colours[name])
     for label, (tips, colour) in offsets.items():
         d = 1000 * (tips - held)
         ax.scatter(d[:, 0], d[:, 1], s=4, alpha=0.5, color=colour, label=label)

@@ -13,9 +13,15 @@ For every (links, student seed) it reports:
   start helps), misses that score *above* it mean the teacher misled it (the critic is wrong
   there);
 - ``fake_expert_gap_m``: median distance between the student's fingertips and the teacher's
-  fake expert's (its generator) for the same goals and noise.
+  fake expert's (its generator) for the same goals and noise;
+- ``saturated_missed``, ``saturated_reached``: the fraction of joints in ``tanh``'s flat tail
+  (pose action beyond ``tanh(SATURATION_BOUND)``, 1.3% of the half range from a limit) in the
+  poses for the missed and the reached goals: a generator that pushed a joint there gets no
+  gradient to bring it back (issue 19's collapsed students held their distal joints at the
+  limit, folded, for the far goals).
 
-``--distance-warmup N`` trains the students with ``CoachGANStudent(distance_warmup=N)``.
+``--distance-warmup N`` and ``--saturation-penalty W`` train the students with those
+``CoachGANStudent`` arguments (W = 0: as before the penalty existed).
 
 Writes ``OUT/diagnostics.json``. Usage::
 
@@ -36,6 +42,7 @@ import coachgan_envs  # noqa: F401  (registers the reachers)
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
 from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.reacher.evaluation import disc_goals, score_student
+from coachgan_sb3.coachgan.student import SATURATION_BOUND
 
 #: The study's held-out goals and student training (benchmarks.coachgan_reacher's defaults).
 HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 4000
@@ -50,6 +57,7 @@ def diagnose(
     steps: int,
     goals: np.ndarray,
     distance_warmup: int = 0,
+    saturation_penalty: float = 1.0,
 ) -> dict[str, float]:
     env = gym.make("PlanarReacher-v0", n_links=n_links, control="pose")
     fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
@@ -60,6 +68,7 @@ def diagnose(
         isv_map=fk,
         seed=student_seed,
         distance_warmup=distance_warmup,
+        saturation_penalty=saturation_penalty,
     )
     student.learn(steps)
     scores, tips = score_student(student, env, goals, student_seed, env_seed=HELD_OUT_SEED)
@@ -72,6 +81,8 @@ def diagnose(
             return teacher.score(c, x).numpy().ravel()
 
     missed = np.linalg.norm(tips - goals, axis=1) > radius
+    actions = env.unwrapped.arm.normalize(student.sample_poses(goals, seed=student_seed))
+    saturated = np.abs(actions) > np.tanh(SATURATION_BOUND)
     gen = torch.Generator().manual_seed(student_seed)
     with torch.no_grad():
         z = torch.randn(len(goals), teacher.latent_dim, generator=gen)
@@ -87,6 +98,8 @@ def diagnose(
         if missed.any()
         else float("nan"),
         "fake_expert_gap_m": float(np.median(np.linalg.norm(tips - fake, axis=1))),
+        "saturated_missed": float(saturated[missed].mean()) if missed.any() else float("nan"),
+        "saturated_reached": float(saturated[~missed].mean()) if (~missed).any() else float("nan"),
     }
 
 
@@ -101,6 +114,7 @@ def main() -> None:
     parser.add_argument(
         "--distance-warmup", type=int, default=0, help="CoachGANStudent's distance_warmup"
     )
+    parser.add_argument("--saturation-penalty", type=float, default=1.0, help="CoachGANStudent's")
     args = parser.parse_args()
     torch.set_num_threads(1)
     teacher = ConditionalWGANGP.load(args.run / "teacher.pt")
@@ -108,7 +122,7 @@ def main() -> None:
     goals = disc_goals(np.random.default_rng(HELD_OUT_SEED), args.goals, radius=disc)
     rows = {
         f"{n} links, student seed {s}": diagnose(
-            teacher, n, s, args.steps, goals, args.distance_warmup
+            teacher, n, s, args.steps, goals, args.distance_warmup, args.saturation_penalty
         )
         for n in args.links
         for s in args.student_seeds
@@ -122,10 +136,13 @@ def main() -> None:
             ("score@student", ">14.3f"),
             ("score@goal", ">11.3f"),
             ("gap to fake, m", ">15.4f"),
+            ("sat. missed", ">12.2f"),
+            ("sat. reached", ">13.2f"),
         ],
         [
             (name, r["success"], r["verdict"], r["missed"], r["missed_score_at_student"])
             + (r["missed_score_at_goal"], r["fake_expert_gap_m"])
+            + (r["saturated_missed"], r["saturated_reached"])
             for name, r in rows.items()
         ],
     )

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from helpers import ROOT, run_benchmark
 
+from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
@@ -46,20 +47,16 @@ def test_coachgan_transfer_smoke(tmp_path):
 def test_coachgan_reacher_smoke(tmp_path):
     # A barely trained expert ends few episodes at the goal, but passes some: --isv first
     results = run_benchmark("coachgan_reacher", tmp_path, "--preset", "smoke", "--isv", "first")
-    for name in (
-        "expert",
-        "untrained_student_3_links",
-        "student_3_links",
-        "untrained_student_4_links",
-        "student_4_links",
-    ):
+    students = [f"{kind}student_{arm}" for arm in STUDENT_ARMS for kind in ("untrained_", "")]
+    assert len(students) == 12
+    for name in ["expert", *students]:
         for key in ("success", "train_seconds"):
             stats = results[name][key]
             assert set(stats) >= {"mean", "std", "per_seed"} and len(stats["per_seed"]) == 1
             assert stats["mean"] == stats["per_seed"][0]
         assert 0.0 <= results[name]["success"]["mean"] <= 1.0
     assert results["student_3_links"]["train_seconds"]["mean"] > 0
-    assert 0.0 <= results["student_4_links"]["analytic_success"]["mean"] <= 1.0
+    assert 0.0 <= results["student_5_unequal_links"]["analytic_success"]["mean"] <= 1.0
     assert results["isv"] == "first" and results["per_seed"][0]["extra"]["isv"]["n"] == 200
     # What a rerun needs to diagnose the seed
     assert len(GoalISVDataset.load(tmp_path / "seed0" / "isv_dataset.npz")) == 200

@@ -25,6 +25,7 @@ from coachgan_sb3.coachgan import (
     ReboundPredictor,
     TeacherTrainingCallback,
 )
+from coachgan_sb3.coachgan.student import SATURATION_BOUND
 from coachgan_sb3.coachgan.tennis.evaluation import interception_score, play_held_poses
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
 from coachgan_sb3.mbddpg import ModelBasedDDPG
@@ -150,6 +151,35 @@ def test_the_three_losses(teacher):
     )
 
 
+def test_the_saturation_penalty_prices_outputs_in_tanhs_flat_tail(teacher):
+    """The penalty is the squared excess of the pre-tanh outputs over SATURATION_BOUND, and
+    learning with it brings a generator out of the tail it was pushed into."""
+    c = torch.as_tensor(LaunchRanges().sample(np.random.default_rng(0), 64), dtype=torch.float32)
+    z = torch.randn(64, 16)
+
+    def saturated(penalty):
+        student = CoachGANStudent(
+            "MlpPolicy", student_env(), teacher=teacher, saturation_penalty=penalty, seed=0
+        )
+        with torch.no_grad():  # every joint's output 4 above what the weights give
+            student.policy.generator[-1].bias += 4.0
+        return student
+
+    u = saturated(0.0).policy.preactivation(c, z).detach()
+    excess = torch.relu(u.abs() - SATURATION_BOUND)
+    assert (excess > 0).float().mean() > 0.9
+    plain, priced = saturated(0.0).student_loss(c, z)[0], saturated(2.0).student_loss(c, z)[0]
+    expected = 2.0 * (excess**2).sum(dim=-1).mean()
+    assert (priced - plain).item() == pytest.approx(expected.item(), rel=1e-5)
+
+    def tail_after_learning(penalty):
+        student = saturated(penalty).learn(200)
+        u = student.policy.preactivation(c, z).detach()
+        return (u.abs() > SATURATION_BOUND).float().mean().item()
+
+    assert tail_after_learning(1.0) < 0.1 < 0.5 < tail_after_learning(0.0)
+
+
 def test_distance_warmup_descends_the_distance_loss_first(teacher):
     """``distance_warmup=k``: the first k steps are those of a ``loss="distance"`` student of
     the same seed, the next ones are the student's own loss."""
@@ -250,6 +280,8 @@ def small_teacher(condition_dim=5, sample_dim=2, **kwargs) -> ConditionalWGANGP:
             r"distance_warmup > 0.*latent_dim \(16\) must equal the teacher's \(8\)",
         ),
         ({"distance_warmup": -1}, ValueError, "distance_warmup must be an integer >= 0"),
+        ({"saturation_penalty": -1.0}, ValueError, "saturation_penalty must be >= 0"),
+        ({"saturation_penalty": math.inf}, ValueError, "saturation_penalty must be finite"),
     ],
 )
 def test_bad_arguments_raise(kwargs, error, match):

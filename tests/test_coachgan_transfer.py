@@ -173,26 +173,27 @@ def test_the_transfer_teaches_a_3_link_student_it_never_let_play():
     assert score(student, student_env, targets) == trained
 
 
-def test_restarts_keep_the_student_the_teacher_scores_highest():
+def test_restarts_go_on_with_the_student_the_teacher_scores_highest_after_the_screen():
     expert_env, student_env = PointAtTarget(), PointAtTarget(link_lengths=(0.4, 0.3, 0.2))
     samples = record_isv(InverseKinematics(expert_env.arm), expert_env, 300, ["tool_tip"])
     teacher = fit_teacher(samples, n_steps=100, hidden=(32, 32))
     fk = AnalyticFK(student_env.arm, point="tool_tip")
-    kwargs = {"n_steps": 60, "n_conditions": 256, "seed": 4}
-    best = teach_student(student_env, teacher, fk, restarts=3, **kwargs)
-    assert best.seed in (4, 5, 6)
+    kwargs = {"n_conditions": 256, "seed": 4}
+    best = teach_student(
+        student_env, teacher, fk, n_steps=60, restarts=3, screen_steps=20, **kwargs
+    )
+    assert best.seed in (4, 5, 6) and best.num_timesteps == 60
     # The validation conditions teach_student draws: 512 resets, the first seeded
     validation = []
     for i in range(512):
         student_env.reset(seed=4 + VALIDATION_SEED_OFFSET if i == 0 else None)
         validation.append(student_env.condition.copy())
-    verdicts = {
-        seed: teach_student(student_env, teacher, fk, **{**kwargs, "seed": seed}).verdict(
-            np.array(validation), seed=4
-        )
+    screened = {
+        seed: teach_student(
+            student_env, teacher, fk, n_steps=20, **{**kwargs, "seed": seed}
+        ).verdict(np.array(validation), seed=4)
         for seed in (4, 5, 6)
     }
-    assert best.seed == max(verdicts, key=verdicts.get)
-    assert best.verdict(np.array(validation), seed=4) == max(verdicts.values())
+    assert best.seed == max(screened, key=screened.get)
     with pytest.raises(ValueError, match="restarts must be an integer >= 1"):
         teach_student(student_env, teacher, fk, restarts=0)

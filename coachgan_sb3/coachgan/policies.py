@@ -122,10 +122,15 @@ class CoachGANPolicy(BasePolicy):
         start, stop = self.condition_slice
         return observation[..., start:stop]
 
+    def preactivation(self, condition: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """The generator's output before ``tanh`` for conditions ``(B, condition_dim)`` and
+        noise ``z``."""
+        c = (condition - self.condition_mid) / self.condition_half
+        return self.generator(torch.cat([c, z], dim=-1))
+
     def generate(self, condition: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """Pose actions in ``[-1, 1]`` for conditions ``(B, condition_dim)`` and noise ``z``."""
-        c = (condition - self.condition_mid) / self.condition_half
-        return torch.tanh(self.generator(torch.cat([c, z], dim=-1)))
+        return torch.tanh(self.preactivation(condition, z))
 
     def forward(self, obs: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
         return self._predict(obs, deterministic)

@@ -17,7 +17,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize, is_vecenv_wra
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
-from coachgan_envs.checks import check_int
+from coachgan_envs.checks import check_int, check_number
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
 from coachgan_sb3.coachgan.isv_maps import AnalyticFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
@@ -29,6 +29,10 @@ from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
 LOSSES = ("normalized", "wgan", "distance")
+
+#: Where ``saturation_penalty`` starts: ``tanh(2.5) = 0.987``, a joint within 1.3% of its
+#: half range from a limit.
+SATURATION_BOUND = 2.5
 
 
 def _differences(ours: dict[str, Any], theirs: dict[str, Any]) -> str:
@@ -90,6 +94,13 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             every condition, where the critic's landscape alone can leave a generator, from
             some initial weights, parked on the wrong region for part of the condition space
             (``benchmarks.coachgan_reacher_diagnostics``). 0 (default): ``loss`` from the start.
+        saturation_penalty: weight (>= 0, finite) of a penalty added to every loss, the squared
+            excess of the generator's pre-``tanh`` outputs over ``SATURATION_BOUND`` (2.5,
+            1.3% of a joint's half range from its limit). Without it a generator can push a
+            joint into ``tanh``'s flat tail, where its gradient vanishes, and keep the arm
+            folded at a limit for every condition that needs it unfolded (the 4-link reacher
+            student of issue 19 held its distal joints at 172 degrees for the far goals).
+            0 turns it off.
         learning_rate: Adam learning rate, finite and > 0 (or a schedule, whose value at the
             start, progress 1, is checked).
         batch_size: (condition, noise) samples per gradient step, >= 1.
@@ -114,6 +125,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         isv_map: nn.Module | str = "analytic",
         loss: str = "wgan",
         distance_warmup: int = 0,
+        saturation_penalty: float = 1.0,
         learning_rate: float | Schedule = 1e-3,
         batch_size: int = 256,
         n_conditions: int = 4096,
@@ -131,6 +143,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         for name, value in (("batch_size", batch_size), ("n_conditions", n_conditions)):
             check_int(name, value)
         check_int("distance_warmup", distance_warmup, minimum=0)
+        saturation_penalty = check_number("saturation_penalty", saturation_penalty, low=0.0)
         if teacher is not None and not isinstance(teacher, ConditionalWGANGP):
             raise TypeError(f"teacher must be a ConditionalWGANGP, got {type(teacher).__name__}")
         if not (isinstance(isv_map, nn.Module) or isv_map == "analytic"):
@@ -156,6 +169,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         self.teacher, self.isv_map = teacher, isv_map
         self.loss, self.batch_size, self.n_conditions = loss, batch_size, n_conditions
         self.distance_warmup = distance_warmup
+        self.saturation_penalty = saturation_penalty
         self._conditions: torch.Tensor | None = None
         self.condition_slice: list[int] | None = None
         if self.env is not None:
@@ -370,18 +384,24 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     def student_loss(
         self, condition: torch.Tensor, z: torch.Tensor, loss: str | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The ``loss`` (the student's own if ``None``) of a batch and the teacher's normalised
-        scores of its ISV."""
+        """The ``loss`` (the student's own if ``None``) of a batch, with the saturation
+        penalty, and the teacher's normalised scores of its ISV."""
         loss = self.loss if loss is None else loss
-        q = self.pose_to_joint_angles(self.policy.generate(condition, z))
+        u = self.policy.preactivation(condition, z)
+        q = self.pose_to_joint_angles(torch.tanh(u))
         isv = self.isv_map(condition, q)
         score = self.teacher.score(condition, isv)
         if loss == "normalized":
-            return ((score - 1.0) ** 2).mean(), score
-        if loss == "wgan":
-            return -score.mean(), score
-        target = self.teacher.isv(condition, self.teacher.generate(condition, z))
-        return ((isv - target) ** 2).sum(dim=-1).mean(), score
+            value = ((score - 1.0) ** 2).mean()
+        elif loss == "wgan":
+            value = -score.mean()
+        else:
+            target = self.teacher.isv(condition, self.teacher.generate(condition, z))
+            value = ((isv - target) ** 2).sum(dim=-1).mean()
+        if self.saturation_penalty:
+            excess = torch.relu(u.abs() - SATURATION_BOUND)
+            value = value + self.saturation_penalty * (excess**2).sum(dim=-1).mean()
+        return value, score
 
     def train(self, gradient_steps: int) -> None:
         self.policy.set_training_mode(True)

@@ -167,23 +167,27 @@ def teach_student(
     n_steps: int = 1500,
     seed: int = 0,
     restarts: int = 1,
+    screen_steps: int = 500,
     **student_kwargs: Any,
 ) -> CoachGANStudent:
     """A :class:`CoachGANStudent` for ``env``'s arm, taught by ``teacher`` through ``isv_map``
     for ``n_steps`` gradient steps, never stepping ``env``; ``student_kwargs`` go to its
     constructor.
 
-    With ``restarts`` > 1, that many students learn from seeds ``seed, seed + 1, ...`` and the
-    one the teacher scores highest (:meth:`CoachGANStudent.verdict`) on 512 validation
-    conditions drawn by ``env.reset()`` is returned: a generator can settle on the wrong region
-    for part of the condition space from some initial weights, and the teacher sees it
-    without a step in the env.
+    With ``restarts`` > 1, that many students start from seeds ``seed, seed + 1, ...`` and
+    learn ``screen_steps`` steps each; the one the teacher scores highest
+    (:meth:`CoachGANStudent.verdict`) on 512 validation conditions drawn by ``env.reset()``
+    learns on to ``n_steps``, the others are dropped. From some initial weights a generator
+    settles on the wrong region for part of the condition space within its first few hundred
+    steps, and the teacher sees it without a step in the env (issue 19: after 500 steps the
+    reacher students that ended collapsed scored 0.77-0.84, the others 0.89-0.93).
     """
     check_int("restarts", restarts)
+    screen = min(check_int("screen_steps", screen_steps), n_steps)
     students = [
         CoachGANStudent(
             "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=seed + k, **student_kwargs
-        ).learn(n_steps)
+        ).learn(screen if restarts > 1 else n_steps)
         for k in range(restarts)
     ]
     if restarts == 1:
@@ -193,7 +197,8 @@ def teach_student(
         env.reset(seed=seed + VALIDATION_SEED_OFFSET if i == 0 else None)
         validation.append(np.array(env.unwrapped.condition, dtype=np.float64))
     verdicts = [student.verdict(np.array(validation), seed=seed) for student in students]
-    return students[int(np.argmax(verdicts))]
+    best = students[int(np.argmax(verdicts))]
+    return best.learn(n_steps - screen, reset_num_timesteps=False) if n_steps > screen else best
 
 
 def score(
