@@ -263,7 +263,7 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
 def main() -> None:
     parser = study_parser(__doc__)
     add_out(parser)
-    add_seed_count(parser, default=1, help="seeds 0 .. N-1")
+    add_seed_count(parser, default=1, help="how many seeds")
     add_preset(parser, PRESETS, default="default")
     parser.add_argument("--isv", choices=("final", "first"), default="final")
     args = parser.parse_args()
@@ -272,7 +272,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     per_seed, figures = [], None
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         result, figs = run_seed(
             seed, preset, args.isv, lambda msg: print(msg, flush=True), args.out
         )

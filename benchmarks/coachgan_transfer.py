@@ -391,7 +391,7 @@ def main() -> None:
     per_seed, figures = [], None
     # One worker process: the second of the two cores this study is sized for
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as worker:
-        for seed in range(preset.seeds):
+        for seed in range(args.first_seed, args.first_seed + preset.seeds):
             result, figs = run_seed(seed, preset, not args.no_progress, log, args.out, worker)
             per_seed.append(result)
             figures = figures or figs

@@ -184,8 +184,11 @@ def add_seed(parser: argparse.ArgumentParser) -> None:
 
 
 def add_seed_count(parser: argparse.ArgumentParser, default: int | None, help: str) -> None:
-    """``--seeds N``: run seeds 0 .. N-1."""
+    """``--seeds N`` seeds from ``--first-seed K`` (default 0): seeds K .. K+N-1."""
     parser.add_argument("--seeds", type=int, default=default, help=help)
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="the first seed (default 0): K .. K+N-1"
+    )
 
 
 def add_preset(parser: argparse.ArgumentParser, presets: Mapping[str, Any], default: str) -> None:
