@@ -337,6 +337,20 @@ def test_bad_arguments():
         make_model("CartPole-v1")
 
 
+def test_a_goal_env_gets_the_way_to_flatten_it():
+    env = gym.make("PlanarReacherGoal-v0")
+    with pytest.raises(
+        ValueError, match=r"\['MlpPolicy'\].*'MultiInputPolicy'.*FlattenObservation"
+    ):
+        ModelBasedDDPG("MultiInputPolicy", env)
+    with pytest.raises(ValueError, match=r"flat \(1-D Box\).*FlattenObservation"):
+        ModelBasedDDPG("MlpPolicy", env)
+    model = ModelBasedDDPG("MlpPolicy", gym.wrappers.FlattenObservation(env), learning_starts=10)
+    assert model.learn(20).num_timesteps == 20
+    with pytest.raises(ValueError, match="policy must be one of .*got 'CnnPolicy'"):
+        ModelBasedDDPG("CnnPolicy", "Pendulum-v1")
+
+
 def test_demonstrations_from_npz(tmp_path):
     expert = np.random.default_rng(0).normal(size=(20, 3)).astype(np.float32)
     np.savez(tmp_path / "demo.npz", observations=expert, next_observations=expert + 1)

@@ -233,6 +233,17 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     ):
         # Check what can be checked before an environment is made (the env in _wrap_env)
         check_base_arguments(learning_rate, stats_window_size, verbose, seed)
+        if isinstance(policy, str) and policy not in self.policy_aliases:
+            hint = (
+                ": for a Dict observation (a goal env) wrap the env in "
+                "gymnasium.wrappers.FlattenObservation and use 'MlpPolicy'"
+                if policy == "MultiInputPolicy"
+                else ""
+            )
+            raise ValueError(
+                f"policy must be one of {sorted(self.policy_aliases)} or a "
+                f"ModelBasedDDPGPolicy subclass, got {policy!r}{hint}"
+            )
         for name, value, minimum in (
             ("buffer_size", buffer_size, 1),
             ("learning_starts", learning_starts, 0),
