@@ -23,6 +23,7 @@ Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_tea
 from __future__ import annotations
 
 import multiprocessing
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -35,11 +36,13 @@ import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from benchmarks.callbacks import TimeBudget
 from benchmarks.figures import mean_bars, pyplot, save_figure
 from benchmarks.harness import (
+    StageClock,
     add_out,
     add_preset,
     add_seed_count,
     aggregate,
     print_model_table,
+    print_stage_times,
     study_parser,
     study_payload,
     timed,
@@ -127,62 +130,74 @@ def run_seed(
     env4 = Tennis2DEnv(n_joints=EXPERT_JOINTS, control="pose")
     env5 = Tennis2DEnv(n_joints=STUDENT_JOINTS, control="pose")
     results, seconds, extra = {}, {}, {}
+    clock = StageClock()
 
     # Needs nothing but the student's arm, so it learns while the expert does
     learned_fk_job = worker.submit(fit_in_worker, LearnedFK(arm5), seed, seed=seed)
     log(f"[seed {seed}] expert: PPO, {preset.expert_steps} steps")
-    expert, seconds["expert"] = timed(
-        train_expert, preset.expert_steps, seed=seed, n_joints=EXPERT_JOINTS, progress_bar=progress
-    )
-    wrapped = NormalizedPolicy(expert)
-    played = play_policy(wrapped, env4, held)
-    results["expert"] = {
-        **played,
-        "held_pose_interception": interception_score(
-            arm4, first_action_poses(wrapped, env4, held), held
-        ),
-    }
+    with clock("expert: PPO (the learned FK beside it)"):
+        expert, seconds["expert"] = timed(
+            train_expert,
+            preset.expert_steps,
+            seed=seed,
+            n_joints=EXPERT_JOINTS,
+            progress_bar=progress,
+        )
+    with clock("expert: scoring"):
+        wrapped = NormalizedPolicy(expert)
+        played = play_policy(wrapped, env4, held)
+        results["expert"] = {
+            **played,
+            "held_pose_interception": interception_score(
+                arm4, first_action_poses(wrapped, env4, held), held
+            ),
+        }
     log(f"  expert: {results['expert']}")
 
     log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
-    dataset, seconds["isv_dataset"] = timed(record_isv, expert, preset.isv_episodes, seed=seed + 1)
-    data = dataset.intercepted_only()
-    extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
-    artifacts = out / f"seed{seed}"
-    expert.save(artifacts / "expert_ppo.zip")
-    expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
-    dataset.save(artifacts / "isv_dataset.npz")
+    with clock("ISV dataset"):
+        dataset, seconds["isv_dataset"] = timed(
+            record_isv, expert, preset.isv_episodes, seed=seed + 1
+        )
+        data = dataset.intercepted_only()
+        extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
+        artifacts = out / f"seed{seed}"
+        expert.save(artifacts / "expert_ppo.zip")
+        expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
+        dataset.save(artifacts / "isv_dataset.npz")
 
     log(f"[seed {seed}] rebound predictor")
-    rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
-    predictor = ReboundPredictor()
-    extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
-        predictor.fit,
-        rebounds.condition,
-        rebounds.bat_position,
-        rebounds.rebound_velocity,
-        seed=seed,
-    )
+    with clock("rebound predictor: replays and fit"):
+        rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
+        predictor = ReboundPredictor()
+        extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
+            predictor.fit,
+            rebounds.condition,
+            rebounds.bat_position,
+            rebounds.rebound_velocity,
+            seed=seed,
+        )
 
     log(f"[seed {seed}] teachers: {preset.teacher_steps} steps each on {len(data)} contacts")
-    rebound_job = worker.submit(
-        fit_in_worker,
-        ConditionalWGANGP(5, 2, isv_transform=predictor),
-        seed + 1,
-        rebounds.condition,
-        rebounds.bat_position,
-        preset.teacher_steps,
-    )
-    torch.manual_seed(seed)
-    teacher = ConditionalWGANGP(5, 2)
-    _, seconds["teacher"] = timed(
-        teacher.fit, data.condition, data.bat_position, preset.teacher_steps
-    )
-    extra["teacher_calibration"] = teacher.calibration
-    teacher.save(artifacts / "teacher.pt")
-    rebound_teacher, _, seconds["rebound_teacher"] = rebound_job.result()
-    rebound_teacher.save(artifacts / "rebound_teacher.pt")
-    learned_fk, extra["learned_fk_error_m"], seconds["learned_fk"] = learned_fk_job.result()
+    with clock("teachers (the rebound teacher beside)"):
+        rebound_job = worker.submit(
+            fit_in_worker,
+            ConditionalWGANGP(5, 2, isv_transform=predictor),
+            seed + 1,
+            rebounds.condition,
+            rebounds.bat_position,
+            preset.teacher_steps,
+        )
+        torch.manual_seed(seed)
+        teacher = ConditionalWGANGP(5, 2)
+        _, seconds["teacher"] = timed(
+            teacher.fit, data.condition, data.bat_position, preset.teacher_steps
+        )
+        extra["teacher_calibration"] = teacher.calibration
+        teacher.save(artifacts / "teacher.pt")
+        rebound_teacher, _, seconds["rebound_teacher"] = rebound_job.result()
+        rebound_teacher.save(artifacts / "rebound_teacher.pt")
+        learned_fk, extra["learned_fk_error_m"], seconds["learned_fk"] = learned_fk_job.result()
 
     def student(teacher, isv_map, loss="wgan"):
         return CoachGANStudent(
@@ -214,36 +229,41 @@ def run_seed(
         )
     for name, (model, steps) in students.items():
         log(f"[seed {seed}] student {name}: {steps} steps")
-        seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
-        model.save(artifacts / f"student_{name}.zip")
-        results[name] = score_held_poses(arm5, env5, model.sample_poses(held, seed=seed), held)
+        with clock("students: training"):
+            seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
+            model.save(artifacts / f"student_{name}.zip")
+        with clock("students, fake expert: scoring"):
+            poses = model.sample_poses(held, seed=seed)
+            results[name] = score_held_poses(arm5, env5, poses, held)
         log(f"  {name}: {results[name]}")
 
-    results["fake_expert_generator"] = score_held_poses(
-        arm4, env4, fake_expert_poses(teacher, arm4, held, seed), held
-    )
+    with clock("students, fake expert: scoring"):
+        results["fake_expert_generator"] = score_held_poses(
+            arm4, env4, fake_expert_poses(teacher, arm4, held, seed), held
+        )
     seconds["fake_expert_generator"] = seconds["teacher"]
 
     transfer = seconds["isv_dataset"] + seconds["teacher"] + seconds["actual_kinematics"]
     extra["transfer_seconds"] = transfer
     if preset.baselines:
         log(f"[seed {seed}] PPO from scratch on {STUDENT_JOINTS} joints for {transfer:.0f} s")
-        scratch, seconds["ppo_scratch_5_joints"] = timed(
-            train_expert,
-            10**9,
-            seed=seed,
-            n_joints=STUDENT_JOINTS,
-            callback=TimeBudget(transfer),
-            progress_bar=False,
-        )
-        extra["ppo_scratch_steps"] = int(scratch.num_timesteps)
-        wrapped5 = NormalizedPolicy(scratch)
-        results["ppo_scratch_5_joints"] = {
-            **play_policy(wrapped5, env5, held),
-            "held_pose_interception": interception_score(
-                arm5, first_action_poses(wrapped5, env5, held), held
-            ),
-        }
+        with clock("baseline: PPO from scratch"):
+            scratch, seconds["ppo_scratch_5_joints"] = timed(
+                train_expert,
+                10**9,
+                seed=seed,
+                n_joints=STUDENT_JOINTS,
+                callback=TimeBudget(transfer),
+                progress_bar=False,
+            )
+            extra["ppo_scratch_steps"] = int(scratch.num_timesteps)
+            wrapped5 = NormalizedPolicy(scratch)
+            results["ppo_scratch_5_joints"] = {
+                **play_policy(wrapped5, env5, held),
+                "held_pose_interception": interception_score(
+                    arm5, first_action_poses(wrapped5, env5, held), held
+                ),
+            }
         log(f"  ppo_scratch_5_joints: {results['ppo_scratch_5_joints']}")
 
     figures = {
@@ -252,6 +272,7 @@ def run_seed(
         "expert": wrapped,
         "held": held,
     }
+    extra["stage_seconds"] = clock.seconds
     return {"results": results, "seconds": seconds, "extra": extra}, figures
 
 
@@ -372,6 +393,7 @@ def main() -> None:
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args()
+    start = time.perf_counter()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
 
     preset = PRESETS[args.preset]
@@ -395,11 +417,15 @@ def main() -> None:
             result, figs = run_seed(seed, preset, not args.no_progress, log, args.out, worker)
             per_seed.append(result)
             figures = figures or figs
-    summary = aggregate(per_seed, metrics=("interception",), details=True)
-    payload = study_payload({"preset": asdict(preset)}, summary, per_seed, torch_threads=1)
-    write_json(args.out / "results.json", payload)
-    make_figures(figures, summary, args.out)
+    clock = StageClock()
+    with clock("results and figures"):
+        summary = aggregate(per_seed, metrics=("interception",), details=True)
+        payload = study_payload({"preset": asdict(preset)}, summary, per_seed, torch_threads=1)
+        write_json(args.out / "results.json", payload)
+        make_figures(figures, summary, args.out)
     print_model_table(summary, "interception")
+    stages = [result["extra"]["stage_seconds"] for result in per_seed] + [clock.seconds]
+    print_stage_times(stages, time.perf_counter() - start)
     print(f"wrote {args.out / 'results.json'} and the figures")
 
 

@@ -15,7 +15,8 @@ import re
 import shlex
 import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -33,6 +34,43 @@ def timed(fn: Callable[..., R], *args: Any, **kwargs: Any) -> tuple[R, float]:
     start = time.perf_counter()
     result = fn(*args, **kwargs)
     return result, time.perf_counter() - start
+
+
+class StageClock:
+    """Wall-clock seconds of the consecutive stages of a run, in the order they ran::
+
+    clock = StageClock()
+    with clock("expert"):
+        ...
+    clock.seconds  # {"expert": 12.3}
+    """
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, stage: str) -> Iterator[None]:
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            elapsed = time.perf_counter() - start
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + elapsed
+
+
+def print_stage_times(stage_seconds: Sequence[Mapping[str, float]], total: float) -> None:
+    """Where a study's wall-clock time went: each stage's seconds summed over the seeds (one
+    :attr:`StageClock.seconds` per seed) and its share of ``total`` seconds."""
+    stages: dict[str, float] = {}
+    for seconds in stage_seconds:
+        for stage, value in seconds.items():
+            stages[stage] = stages.get(stage, 0.0) + value
+    stages["other (start-up, worker process, files)"] = total - sum(stages.values())
+    print(f"\nWhere the {total:.0f} s went:")
+    print_table(
+        [("stage", "<40"), ("s", ">7.1f"), ("share", ">7.1%")],
+        [(stage, value, value / total) for stage, value in stages.items()],
+    )
 
 
 def stats(values: Iterable[float]) -> dict[str, Any]:

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from helpers import ROOT, run_benchmark
 
 from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
+from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
@@ -34,6 +36,8 @@ def test_coachgan_transfer_smoke(tmp_path):
             assert set(stats) >= {"mean", "std", "per_seed"} and len(stats["per_seed"]) == 1
             assert stats["mean"] == stats["per_seed"][0]
         assert 0.0 <= results[name]["interception"]["mean"] <= 1.0
+    stages = results["per_seed"][0]["extra"]["stage_seconds"]
+    assert list(stages)[0].startswith("expert") and all(value > 0 for value in stages.values())
     for figure in (
         "fig6_adversarial_losses",
         "fig7_teacher_map",
@@ -124,3 +128,20 @@ def test_transfer_figures_show_launches_the_expert_intercepted():
     missed = _shown_launches(folded, env, held)
     np.testing.assert_array_equal([c for c, _ in missed], held[:2])
     assert all(np.isnan(bat).all() for _, bat in missed)
+
+
+def test_the_stage_clock_sums_a_stage_that_runs_twice_and_prints_the_rest(capsys):
+    clock = StageClock()
+    for stage in ("fit", "score", "fit"):
+        with clock(stage):
+            time.sleep(0.01)
+    assert list(clock.seconds) == ["fit", "score"]
+    assert clock.seconds["fit"] >= 0.02 and 0.01 <= clock.seconds["score"] < clock.seconds["fit"]
+    print_stage_times([clock.seconds, {"fit": 1.0}], total=2.0)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "Where the 2 s went:"
+    fit, other = lines[3].split(), lines[-1].split()
+    assert fit[0] == "fit" and float(fit[1]) == pytest.approx(1.0 + clock.seconds["fit"], abs=0.05)
+    assert other[0] == "other" and float(other[-2]) == pytest.approx(
+        2.0 - 1.0 - sum(clock.seconds.values()), abs=0.05
+    )
