@@ -145,3 +145,27 @@ def test_the_stage_clock_sums_a_stage_that_runs_twice_and_prints_the_rest(capsys
     assert other[0] == "other" and float(other[-2]) == pytest.approx(
         2.0 - 1.0 - sum(clock.seconds.values()), abs=0.05
     )
+
+
+def test_arm_cost_compares_a_student_with_ppo_from_scratch(tmp_path):
+    """Tiny budgets: the table's cost is the student's first training second at or above PPO's
+    final interception, over PPO's whole training time."""
+    launches = LaunchRanges().sample(np.random.default_rng(0), 300)
+    arm = Tennis2DEnv(n_joints=4, control="pose").arm
+    poses, found = find_intercepting_poses(arm, launches, np.random.default_rng(1))
+    teacher = ConditionalWGANGP(5, 2, hidden=(16,))
+    teacher.fit(launches[found], arm.tool_position(poses[found]), n_steps=30)
+    teacher.save(tmp_path / "run" / "teacher.pt")
+    args = ["--run", str(tmp_path / "run"), "--arms", "3_joints", "--ppo-steps", "1024"]
+    args += ["--student-steps", "200", "--held-out", "60"]
+    results = run_benchmark("coachgan_arm_cost", tmp_path, *args)
+    row = results["arms"]["3_joints"]
+    ppo, student = row["ppo_from_scratch"], row["coachgan_student"]
+    assert row["links"] == [0.7, 0.5, 0.3] and ppo["train_seconds"] > 0
+    assert len(student["curve"]["seconds"]) == len(student["curve"]["interception"]) == 3
+    curve = zip(student["curve"]["seconds"], student["curve"]["interception"], strict=True)
+    reached = [seconds for seconds, value in curve if value >= ppo["interception"]]
+    assert row["student_seconds_to_ppo_final"] == (reached[0] if reached else None)
+    if reached:
+        assert row["cost_ratio"] == pytest.approx(reached[0] / ppo["train_seconds"])
+    assert (tmp_path / "arm_cost.png").stat().st_size > 10_000

@@ -71,6 +71,7 @@ def train_expert(
     verbose: int = 0,
     validation_launches: int = 200,
     eval_freq: int = 100_000,
+    env_kwargs: dict[str, Any] | None = None,
     **ppo_kwargs: Any,
 ) -> PPO:
     """Train the PPO expert; its env (``model.get_env()``) is a ``VecNormalize`` of recorded
@@ -78,9 +79,13 @@ def train_expert(
 
     With ``validation_launches > 0`` the returned model holds the weights (and observation
     statistics) that intercepted the most of that many validation launches, evaluated every
-    ``eval_freq`` steps and at the end; ``0`` returns the last weights.
+    ``eval_freq`` steps and at the end; ``0`` returns the last weights. ``env_kwargs`` are
+    more Tennis2D arguments (e.g. ``link_lengths``) for the training and validation envs.
     """
-    venv = VecNormalize(make_tennis_vec_env(n_envs, seed, n_joints), norm_reward=False)
+    env_kwargs = env_kwargs or {}
+    venv = VecNormalize(
+        make_tennis_vec_env(n_envs, seed, n_joints, **env_kwargs), norm_reward=False
+    )
     model = PPO("MlpPolicy", venv, seed=seed, verbose=verbose, **{**PPO_KWARGS, **ppo_kwargs})
     if callback is None:
         callbacks = []
@@ -92,7 +97,7 @@ def train_expert(
         launches = LaunchRanges().sample(
             np.random.default_rng(VALIDATION_SEED), validation_launches
         )
-        env = Tennis2DEnv(n_joints=n_joints, control=EXPERT_ENV_KWARGS["control"])
+        env = Tennis2DEnv(n_joints=n_joints, control=EXPERT_ENV_KWARGS["control"], **env_kwargs)
         callbacks.append(KeepBestInterception(env, launches, eval_freq, verbose=verbose))
     return model.learn(total_timesteps, callback=callbacks, progress_bar=progress_bar)
 
