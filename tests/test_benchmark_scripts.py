@@ -98,6 +98,7 @@ def test_coachgan_reacher_diagnostics_reads_a_saved_teacher(tmp_path):
     for row in rows.values():
         assert 0 <= row["missed"] <= 30 and 0.0 <= row["success"] <= 1.0
         assert np.isfinite(row["verdict"]) and row["fake_expert_gap_m"] > 0.0
+        assert 0.0 <= row["saturated_missed"] <= 1.0
 
 
 class _HoldPose:
