@@ -39,9 +39,10 @@ class PlanarReacherGoalEnv(PlanarReacherEnv, GoalEnv):
     batch (goal arrays of shape ``B + (2,)``). The control penalty is not part of the reward
     (a goal-only reward is what HER can relabel); ``info["reward_ctrl"]`` still reports it.
 
-    ``info`` holds ``is_success`` (1.0 when ``d <= distance_threshold``, else 0.0), ``distance``
-    (``d``), ``reward_ctrl`` and the ISV of reaching the goal, as in :class:`PlanarReacherEnv`
-    (``goal_reached``, ``goal_step``, then ``fingertip_at_goal`` and ``goal_joint_angles``).
+    ``info`` holds what :class:`PlanarReacherEnv`'s holds (see there: ``is_success``, 1.0 when
+    ``d <= distance_threshold``, else 0.0, ``distance`` ``d``, the state, ``goal_reached``,
+    ``goal_step``, then ``fingertip_at_goal`` and ``goal_joint_angles``; ``reward_ctrl`` at
+    every step) but ``reward_dist``.
     Never terminates; ``PlanarReacherGoal-v0`` is truncated after 50 steps.
 
     ``condition_space`` bounds the desired goals as in :class:`PlanarReacherEnv`;
@@ -132,6 +133,9 @@ class PlanarReacherGoalEnv(PlanarReacherEnv, GoalEnv):
             "desired_goal": self._target_qpos.copy(),
         }
 
-    def _reset_info(self) -> dict[str, Any]:
-        d = float(np.linalg.norm(self._tip_xy - self._target_qpos))
-        return {"is_success": float(d <= self.distance_threshold), "distance": d}
+    def info_placeholders(self) -> dict[str, Any]:
+        """Those of :meth:`PlanarReacherEnv.info_placeholders` but ``reward_dist``, which this
+        env's ``info`` never holds."""
+        placeholders = super().info_placeholders()
+        del placeholders["reward_dist"]
+        return placeholders

@@ -104,14 +104,23 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
 
     ## Info: success and the ISV of reaching
 
-    Every step's ``info`` holds, besides ``reward_dist`` and ``reward_ctrl``: ``distance``
-    (``||fingertip - target||``, m), ``is_success`` (1.0 when ``distance <=
-    distance_threshold`` after this step, else 0.0), ``goal_reached`` (whether any step of the
-    episode so far ended within ``distance_threshold``) and ``goal_step`` (the first such step,
-    1 for the first step after ``reset``; -1 before). From that step on, the intermediate state
-    variables (ISV) of reaching the goal: ``fingertip_at_goal`` (the fingertip ``(x, y)`` after
-    that step, as the observation reports it) and ``goal_joint_angles`` (the joint angles after
-    it). :class:`~coachgan_envs.wrappers.GoalISVRecorder` turns episodes into datasets of them.
+    The ``info`` of ``reset`` and of every step holds: ``condition`` (the target ``(x, y)``),
+    ``fingertip`` (``(x, y)``, as the observation reports it) and ``joint_angles`` now,
+    ``distance`` (``||fingertip - target||``, m), ``is_success`` (1.0 when ``distance <=
+    distance_threshold``, else 0.0), ``goal_reached`` (whether any step of the episode so far
+    ended within ``distance_threshold``; ``False`` at reset) and ``goal_step`` (the first such
+    step, 1 for the first step after ``reset``; -1 before). Every step's also holds
+    ``reward_dist`` and ``reward_ctrl``. From the goal step on, the intermediate state variables
+    (ISV) of reaching the goal: ``fingertip_at_goal`` (the fingertip after that step) and
+    ``goal_joint_angles`` (the joint angles after it).
+    :class:`~coachgan_envs.wrappers.GoalISVRecorder` turns episodes into datasets of them.
+
+    The ISV (and the reward terms, at reset) are left out until they exist, rather than held
+    as NaN placeholders: Gymnasium's ``check_env`` (and SB3's) compare the infos of two resets
+    and steps with the same seed, and NaN is unequal to itself. :meth:`info_placeholders`
+    declares their "not yet" values (NaN; ``goal_step == -1`` already says the goal was not
+    reached), and :class:`~coachgan_envs.wrappers.FixedInfoKeys` fills them in for whatever
+    needs the same keys in every ``info`` from ``reset`` on, such as Minari's ``DataCollector``.
 
     ## CoachGAN conditions
 
@@ -438,27 +447,46 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
         return obs
 
     def _goal_info(self, distance: float) -> dict[str, Any]:
-        """Count the step and return ``info``'s success and ISV entries for a step that ended
-        ``distance`` from the target."""
+        """Count the step and return ``info``'s state, success and ISV entries for a step that
+        ended ``distance`` from the target."""
         self._step_count += 1
         success = distance <= self.distance_threshold
         if success and self._goal_step < 0:
             self._goal_step = self._step_count
             self._goal_fingertip = self._tip_xy.copy()
             self._goal_joint_angles = self._q.copy()
-        info = {
-            "distance": distance,
-            "is_success": float(success),
-            "goal_reached": self._goal_step > 0,
-            "goal_step": self._goal_step,
-        }
+        info = self._state_info(distance)
         if self._goal_step > 0:
             info["fingertip_at_goal"] = self._goal_fingertip.copy()
             info["goal_joint_angles"] = self._goal_joint_angles.copy()
         return info
 
+    def _state_info(self, distance: float) -> dict[str, Any]:
+        """The entries of every ``info``, from ``reset`` on (the last step's are the final
+        state a :class:`~coachgan_envs.wrappers.GoalISVRecorder` row records)."""
+        return {
+            "condition": self._target_qpos.copy(),
+            "fingertip": self._tip_xy.copy(),
+            "joint_angles": self._q.copy(),
+            "distance": distance,
+            "is_success": float(distance <= self.distance_threshold),
+            "goal_reached": self._goal_step > 0,
+            "goal_step": self._goal_step,
+        }
+
     def _reset_info(self) -> dict[str, Any]:
-        return {}
+        return self._state_info(float(np.linalg.norm(self._tip_xy - self._target_qpos)))
+
+    def info_placeholders(self) -> dict[str, Any]:
+        """The "not yet" value of every ``info`` entry that is not in every ``info`` from
+        ``reset`` on: NaN for the ISV of reaching the goal and for the reward terms at reset,
+        of the shapes and types their real values have (see "Info" in the class docstring)."""
+        return {
+            "reward_dist": math.nan,
+            "reward_ctrl": math.nan,
+            "fingertip_at_goal": np.full(2, np.nan),
+            "goal_joint_angles": np.full(self.n_links, np.nan),
+        }
 
     @staticmethod
     def _check_vector(name: str, value: Any, length: int) -> np.ndarray:

@@ -532,6 +532,12 @@ class UnityReacherEnv(MujocoRendering, gym.Env):
     def _get_info(self) -> dict[str, Any]:
         return {"in_goal": self._in_goal, "distance": self._distance}
 
+    def info_placeholders(self) -> dict[str, Any]:
+        """No entry: every ``info``, from ``reset`` on, holds both of its entries, ``in_goal``
+        and ``distance``. Declared so that :class:`~coachgan_envs.wrappers.FixedInfoKeys`
+        takes this env as it takes every env of this package."""
+        return {}
+
     # --- rendering ----------------------------------------------------------------------------
 
     def render(self) -> np.ndarray | None:

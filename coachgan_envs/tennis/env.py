@@ -119,6 +119,13 @@ class Tennis2DEnv(gym.Env):
     ``rebound_velocity`` (ball velocity just after it). From the wall impact of a hit ball on:
     ``wall_impact_height``.
 
+    An event's entries are left out until it happened, rather than held as NaN placeholders:
+    Gymnasium's ``check_env`` (and SB3's) compare the infos of two resets and steps with the
+    same seed, and NaN is unequal to itself. :meth:`info_placeholders` declares their "not yet"
+    values (NaN; ``contact_step == -1`` and ``not bat_contact`` already say there was no
+    contact), and :class:`~coachgan_envs.wrappers.FixedInfoKeys` fills them in for whatever
+    needs the same keys in every ``info`` from ``reset`` on, such as Minari's ``DataCollector``.
+
     ## Well posed
 
     Measured with ``python -m benchmarks.tennis_well_posed --launches 1000`` (seed 0): some pose
@@ -546,6 +553,17 @@ class Tennis2DEnv(gym.Env):
             _set_angular_velocity(body, 0.0)
 
     # --- observation, info, validation -------------------------------------------------------
+
+    def info_placeholders(self) -> dict[str, Any]:
+        """The "not yet" value of every ``info`` entry that is not in every ``info`` from
+        ``reset`` on: NaN for the numbers of the first bat contact and of the wall impact, of
+        the shapes and types their real values have (see "Info" in the class docstring)."""
+        return {
+            "bat_position": np.full(2, np.nan),
+            "contact_joint_angles": np.full(self.arm.n_joints, np.nan),
+            "rebound_velocity": np.full(2, np.nan),
+            "wall_impact_height": math.nan,
+        }
 
     def _get_obs(self) -> np.ndarray:
         obs = self._obs_buffer

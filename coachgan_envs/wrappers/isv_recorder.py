@@ -27,8 +27,10 @@ class _EpisodeRecorder(gym.Wrapper, Generic[DatasetT]):
     """Record one dataset row from the ``info`` of the last step of every finished episode.
 
     A subclass names its dataset class, the env class it records and how a last ``info``
-    becomes a row (:meth:`_row`); the env's description (:meth:`_describe`) becomes the
+    becomes a row (:meth:`row`); the env's description (:meth:`describe`) becomes the
     dataset metadata. An episode cut short by a ``reset`` before it ended is not recorded.
+    Both are class methods, so that a dataset is built the same way from infos recorded
+    elsewhere (``ISVDataset.from_minari``).
     """
 
     dataset_class: ClassVar[type]
@@ -43,17 +45,23 @@ class _EpisodeRecorder(gym.Wrapper, Generic[DatasetT]):
             )
         super().__init__(env)
         self._rows: list[dict[str, Any]] = []
-        self._metadata = self._describe(env)
+        self._metadata = self.describe(env)
 
     @staticmethod
     def _check_env(env: gym.Env) -> bool:
         raise NotImplementedError
 
-    def _row(self, info: dict[str, Any]) -> dict[str, Any]:
+    @classmethod
+    def row(cls, info: dict[str, Any], n_joints: int) -> dict[str, Any]:
+        """The dataset row of an episode whose last step's ``info`` is ``info``, for an arm of
+        ``n_joints`` joints (an entry the env left out, or a NaN placeholder of
+        :class:`~coachgan_envs.wrappers.FixedInfoKeys`, becomes NaN)."""
         raise NotImplementedError
 
-    def _describe(self, env: gym.Env) -> dict[str, Any]:
-        """The arm, control, env id and JSON-able env arguments of ``env``."""
+    @classmethod
+    def describe(cls, env: gym.Env) -> dict[str, Any]:
+        """The dataset metadata of ``env``'s episodes: its arm, control, env id and
+        JSON-able env arguments (``render_mode`` left out)."""
         spec = env.spec
         kwargs = dict(spec.kwargs) if spec is not None else {}
         kwargs.pop("render_mode", None)
@@ -71,7 +79,7 @@ class _EpisodeRecorder(gym.Wrapper, Generic[DatasetT]):
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         if terminated or truncated:
-            self._rows.append(self._row(info))
+            self._rows.append(self.row(info, self.env.unwrapped.arm.n_joints))
         return obs, reward, terminated, truncated, info
 
     @property
@@ -125,17 +133,18 @@ class ISVRecorder(_EpisodeRecorder[ISVDataset]):
     def _check_env(env: gym.Env) -> bool:
         return isinstance(env, Tennis2DEnv)
 
-    def _describe(self, env: gym.Env) -> dict[str, Any]:
-        return {**super()._describe(env), "court": dataclasses.asdict(env.unwrapped.court)}
+    @classmethod
+    def describe(cls, env: gym.Env) -> dict[str, Any]:
+        return {**super().describe(env), "court": dataclasses.asdict(env.unwrapped.court)}
 
-    def _row(self, info: dict[str, Any]) -> dict[str, Any]:
-        n = self.env.unwrapped.arm.n_joints
+    @classmethod
+    def row(cls, info: dict[str, Any], n_joints: int) -> dict[str, Any]:
         return {
             "condition": info["condition"],
             "bat_position": info.get("bat_position", _NAN2),
             "rebound_velocity": info.get("rebound_velocity", _NAN2),
             "wall_impact_height": info.get("wall_impact_height", math.nan),
-            "contact_joint_angles": info.get("contact_joint_angles", np.full(n, np.nan)),
+            "contact_joint_angles": info.get("contact_joint_angles", np.full(n_joints, np.nan)),
             "contact_step": info["contact_step"],
             "intercepted": info["intercepted"],
             "success": info["is_success"],
@@ -174,17 +183,18 @@ class GoalISVRecorder(_EpisodeRecorder[GoalISVDataset]):
 
         return isinstance(env, PlanarReacherEnv)
 
-    def _describe(self, env: gym.Env) -> dict[str, Any]:
-        return {**super()._describe(env), "distance_threshold": env.unwrapped.distance_threshold}
+    @classmethod
+    def describe(cls, env: gym.Env) -> dict[str, Any]:
+        return {**super().describe(env), "distance_threshold": env.unwrapped.distance_threshold}
 
-    def _row(self, info: dict[str, Any]) -> dict[str, Any]:
-        n = self.env.unwrapped.arm.n_joints
+    @classmethod
+    def row(cls, info: dict[str, Any], n_joints: int) -> dict[str, Any]:
         return {
-            "condition": self.env.unwrapped.target,
+            "condition": info["condition"],
             "fingertip_at_goal": info.get("fingertip_at_goal", _NAN2),
-            "goal_joint_angles": info.get("goal_joint_angles", np.full(n, np.nan)),
+            "goal_joint_angles": info.get("goal_joint_angles", np.full(n_joints, np.nan)),
             "goal_step": info["goal_step"],
             "goal_reached": info["goal_reached"],
-            "final_fingertip": self.env.unwrapped.fingertip,
-            "final_joint_angles": self.env.unwrapped.joint_angles,
+            "final_fingertip": info["fingertip"],
+            "final_joint_angles": info["joint_angles"],
         }
