@@ -68,6 +68,15 @@ it. A change of the layout bumps the schema's version (:data:`SCHEMA_VERSION`,
 ``load`` reads each member only after checking that its ``.npy`` header (format 1.0 or 2.0)
 describes exactly the bytes the member holds, so a forged shape cannot ask for any amount of
 memory.
+
+Minari (the ``minari`` extra): :func:`record_minari_dataset` writes whole expert episodes
+(observations, actions, rewards and every step's ``info``, the ISV among them) as a Minari
+dataset whose ``recover_environment()`` makes the env again, and
+:meth:`ISVDataset.from_minari` / :meth:`GoalISVDataset.from_minari` build the rows the
+recorders would have made of those episodes. The ``.npz`` file stays the format of an ISV
+dataset: one file holding just the rows a teacher learns from, read and written with numpy
+alone, where a Minari dataset is a folder of every step that needs minari (h5py, and jax to
+write it).
 """
 
 from __future__ import annotations
@@ -76,12 +85,13 @@ import io
 import json
 import math
 import os
+import sys
 import zipfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 
@@ -89,6 +99,9 @@ from coachgan_envs.arm import ArmSpec
 from coachgan_envs.atomic import atomic_write
 from coachgan_envs.checks import check_int
 from coachgan_envs.tennis.court import CONDITION_NAMES
+
+if TYPE_CHECKING:
+    from minari import MinariDataset
 
 SCHEMA = "coachgan.isv"
 SCHEMA_VERSION = 1
@@ -327,6 +340,8 @@ class _ISVTable:
     supported_versions: ClassVar[tuple[int, ...]]
     #: The field of joint angles, ``(n, n_joints)``.
     _joint_angles_field: ClassVar[str]
+    #: The recorder of :mod:`coachgan_envs.wrappers.isv_recorder` that makes the rows.
+    _recorder_name: ClassVar[str]
     metadata: dict[str, Any]
 
     @classmethod
@@ -376,6 +391,51 @@ class _ISVTable:
         if not columns[cls.fields[0]]:
             return cls.empty(n_joints, metadata)
         return cls(**{name: np.stack(col) for name, col in columns.items()}, metadata=metadata)
+
+    @classmethod
+    def from_minari(cls: type[T], dataset: Any) -> T:
+        """One row per episode of a Minari dataset recorded with its infos (see
+        :func:`record_minari_dataset`): the rows and metadata the env's recorder
+        (:class:`~coachgan_envs.wrappers.ISVRecorder` for :class:`ISVDataset`,
+        :class:`~coachgan_envs.wrappers.GoalISVRecorder` for :class:`GoalISVDataset`) makes of
+        the same episodes, from the ``info`` of each episode's last step and the env that
+        ``recover_environment()`` makes. Unlike the recorder it keeps an episode a ``reset`` cut
+        short (Minari marks it truncated).
+
+        Args:
+            dataset: a ``minari.MinariDataset``, the id of a local one or its path (see
+                :func:`load_minari_dataset`).
+
+        Raises:
+            ValueError: if ``dataset`` is none of these, was recorded on an env of another
+                kind, or without the infos a row needs.
+        """
+        from coachgan_envs.wrappers import isv_recorder  # imported here: it imports this module
+
+        recorder = getattr(isv_recorder, cls._recorder_name)
+        ds = load_minari_dataset(dataset)
+        infos = minari_last_infos(ds)
+        env = ds.recover_environment()
+        try:
+            if not recorder._check_env(env.unwrapped):
+                raise ValueError(
+                    f"dataset {ds.id!r} was recorded on {env.spec.id if env.spec else env}; "
+                    f"{cls.__name__}.from_minari needs a dataset of a {recorder.env_name} env"
+                )
+            metadata, n_joints = recorder.describe(env), env.unwrapped.arm.n_joints
+        finally:
+            env.close()
+        rows = []
+        for i, info in enumerate(infos):
+            try:
+                rows.append(recorder.row(info, n_joints))
+            except KeyError as exc:
+                raise ValueError(
+                    f"dataset {ds.id!r}: the last info of episode {i} has no {exc}, which a "
+                    f"{cls.__name__} row needs (it has {sorted(info)}); record the dataset with "
+                    "its infos (record_minari_dataset)"
+                ) from None
+        return cls.from_rows(rows, metadata=metadata, n_joints=n_joints)
 
     @classmethod
     def empty(cls: type[T], n_joints: int, metadata: dict[str, Any]) -> T:
@@ -634,6 +694,7 @@ class ISVDataset(_ISVTable):
     schema_version: ClassVar[int] = SCHEMA_VERSION
     supported_versions: ClassVar[tuple[int, ...]] = SUPPORTED_VERSIONS
     _joint_angles_field: ClassVar[str] = "contact_joint_angles"
+    _recorder_name: ClassVar[str] = "ISVRecorder"
 
     def __post_init__(self) -> None:
         condition = _numeric("condition", self.condition, "iuf")
@@ -761,6 +822,7 @@ class GoalISVDataset(_ISVTable):
     schema_version: ClassVar[int] = GOAL_SCHEMA_VERSION
     supported_versions: ClassVar[tuple[int, ...]] = GOAL_SUPPORTED_VERSIONS
     _joint_angles_field: ClassVar[str] = "goal_joint_angles"
+    _recorder_name: ClassVar[str] = "GoalISVRecorder"
 
     def __post_init__(self) -> None:
         condition = _numeric("condition", self.condition, "iuf")
@@ -870,3 +932,219 @@ class GoalISVDataset(_ISVTable):
             if n_reached
             else float("nan"),
         }
+
+
+# --- Minari -----------------------------------------------------------------------------------
+
+_MINARI_INSTALL = 'pip install "coachgan[minari]"'
+
+
+def _import_minari(what: str) -> Any:
+    try:
+        import minari
+    except ImportError as exc:
+        raise ImportError(f"{what} needs minari: {_MINARI_INSTALL}") from exc
+    return minari
+
+
+def is_minari_dataset(obj: Any) -> bool:
+    """Whether ``obj`` is a ``minari.MinariDataset`` (without importing minari: an object can
+    only be one once minari is imported)."""
+    minari = sys.modules.get("minari")
+    return minari is not None and isinstance(obj, minari.MinariDataset)
+
+
+def load_minari_dataset(dataset: Any, argument: str = "dataset") -> MinariDataset:
+    """A Minari dataset given as itself, as the id of a local dataset (one under
+    ``MINARI_DATASETS_PATH``, by default ``~/.minari/datasets``) or as the path of its directory
+    (the one ``data/`` is in, or ``data/`` itself).
+
+    Args:
+        dataset: a ``minari.MinariDataset``, a dataset id or a path.
+        argument: the name ``dataset`` has for the caller, in error messages.
+
+    Raises:
+        ImportError: if minari is not installed (``pip install "coachgan[minari]"``).
+        ValueError: if ``dataset`` is none of these.
+    """
+    minari = _import_minari(f"reading {argument} as a Minari dataset")
+    if isinstance(dataset, minari.MinariDataset):
+        return dataset
+    allowed = (
+        "a minari.MinariDataset, the id of a local Minari dataset or the path of a dataset's "
+        "directory"
+    )
+    if isinstance(dataset, str | os.PathLike):
+        path = Path(dataset)
+        if path.is_dir():
+            data = path / "data" if (path / "data").is_dir() else path
+            if not (data / "metadata.json").is_file():
+                raise ValueError(
+                    f"{argument} {str(path)!r} is a directory without a Minari dataset in it "
+                    f"(no metadata.json in {data}); {argument} must be {allowed}"
+                )
+            return minari.MinariDataset(data)
+        if isinstance(dataset, str):
+            try:
+                return minari.load_dataset(dataset)
+            except (FileNotFoundError, ValueError):  # not there, or a malformed id
+                local = sorted(minari.list_local_datasets())
+                raise ValueError(
+                    f"{argument} {dataset!r} is neither a directory nor the id of a local "
+                    f"Minari dataset (local ids: {local[:10]}{' ...' if len(local) > 10 else ''});"
+                    f" {argument} must be {allowed}"
+                ) from None
+        raise ValueError(f"{argument} {str(path)!r} is no directory; it must be {allowed}")
+    raise ValueError(f"{argument} must be {allowed}, got {type(dataset).__name__}")
+
+
+def _decoded(value: Any) -> Any:
+    # HDF5 gives strings back as bytes.
+    return value.decode() if isinstance(value, bytes) else value
+
+
+def _last(infos: Mapping[str, Any]) -> dict[str, Any]:
+    return {
+        key: _last(value) if isinstance(value, Mapping) else _decoded(value[-1])
+        for key, value in infos.items()
+    }
+
+
+def minari_last_infos(dataset: Any, argument: str = "dataset") -> list[dict[str, Any]]:
+    """The ``info`` of the last step of every episode of a Minari dataset recorded with its
+    infos, in episode order (numbers as numpy scalars, strings as ``str``).
+
+    Args:
+        dataset: a ``minari.MinariDataset``, the id of a local one or its path
+            (:func:`load_minari_dataset`).
+        argument: the name ``dataset`` has for the caller, in error messages.
+
+    Raises:
+        ValueError: if ``dataset`` is none of these, or holds an episode without infos (it was
+            recorded without ``record_infos=True``).
+    """
+    ds = load_minari_dataset(dataset, argument)
+    infos = []
+    for episode in ds.iterate_episodes():
+        if not episode.infos:
+            raise ValueError(
+                f"{argument} {ds.id!r} holds no infos (episode {episode.id}); it must be recorded "
+                "with DataCollector(FixedInfoKeys(env), record_infos=True), as "
+                "record_minari_dataset does"
+            )
+        infos.append(_last(episode.infos))
+    return infos
+
+
+def _flat_observations(space: Any, observations: Any, argument: str) -> np.ndarray:
+    from gymnasium import spaces
+
+    if isinstance(space, spaces.Box):
+        observations = np.asarray(observations)
+        return observations.reshape(len(observations), -1)
+    if isinstance(space, spaces.Dict):  # the order of gymnasium's FlattenObservation
+        return np.concatenate(
+            [_flat_observations(s, observations[k], argument) for k, s in space.spaces.items()],
+            axis=1,
+        )
+    raise ValueError(
+        f"{argument} must have Box observations or a Dict of them, got {type(space).__name__}"
+    )
+
+
+def minari_observations(dataset: Any, argument: str = "dataset") -> np.ndarray:
+    """Every observation of every episode of a Minari dataset (each episode's reset
+    observation and the observation after each step), stacked into one ``(n, obs_dim)`` array;
+    a ``Dict`` observation is flattened as ``gymnasium.wrappers.FlattenObservation`` flattens it.
+
+    Args:
+        dataset: a ``minari.MinariDataset``, the id of a local one or its path
+            (:func:`load_minari_dataset`).
+        argument: the name ``dataset`` has for the caller, in error messages.
+
+    Raises:
+        ValueError: if ``dataset`` is none of these, or its observations are not Box or a Dict
+            of Boxes.
+    """
+    ds = load_minari_dataset(dataset, argument)
+    space = ds.observation_space
+    episodes = [
+        _flat_observations(space, episode.observations, argument)
+        for episode in ds.iterate_episodes()
+    ]
+    if not episodes:
+        from gymnasium.spaces import flatdim
+
+        return np.empty((0, flatdim(space)))
+    return np.concatenate(episodes)
+
+
+def record_minari_dataset(
+    dataset_id: str,
+    env_id: str,
+    policy: Any,
+    n_episodes: int,
+    env_kwargs: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    **create_dataset_kwargs: Any,
+) -> MinariDataset:
+    """Play ``n_episodes`` episodes of ``gym.make(env_id, **env_kwargs)`` with ``policy`` and
+    write them, with every step's ``info``, as the local Minari dataset ``dataset_id``.
+
+    The env is wrapped in :class:`~coachgan_envs.wrappers.FixedInfoKeys`, so that every
+    ``info`` of an episode has the same keys (Minari's ``DataCollector(record_infos=True)``
+    needs that), then in the ``DataCollector``. The dataset's ``recover_environment()`` makes
+    ``env_id`` with ``env_kwargs`` again (JSON turns their tuples into lists), wrapped in
+    ``FixedInfoKeys``; :meth:`ISVDataset.from_minari` and :meth:`GoalISVDataset.from_minari`
+    read the ISV back, ``ModelBasedDDPG(demonstrations=...)`` the observations.
+
+    Args:
+        dataset_id: the Minari id, ``(namespace/)name-v(version)``, not taken yet under
+            ``MINARI_DATASETS_PATH`` (by default ``~/.minari/datasets``).
+        env_id: a registered id whose episodes end (a ``TimeLimit``, as every id of this
+            package has, or termination).
+        policy: what acts: an object with SB3's ``predict(obs, deterministic)`` (its
+            deterministic action; a model trained behind ``VecNormalize`` must normalise the
+            observations itself, e.g. ``coachgan_sb3.coachgan.experts.NormalizedPolicy``), or a
+            function from an observation to an action.
+        n_episodes: episodes to play, >= 1; episode ``i`` starts with ``reset(seed=seed + i)``,
+            and Minari keeps the seed of each.
+        env_kwargs: arguments of ``gym.make`` (``None``: none).
+        seed: the seed of the first episode.
+        create_dataset_kwargs: go to ``DataCollector.create_dataset`` (``algorithm_name``,
+            ``author``, ``description``, ...).
+
+    Raises:
+        ImportError: if minari is not installed (``pip install "coachgan[minari]"``).
+        ValueError: if ``policy`` can neither predict nor be called.
+    """
+    import gymnasium as gym
+
+    from coachgan_envs.wrappers.fixed_info import FixedInfoKeys
+
+    minari = _import_minari("record_minari_dataset")
+    check_int("n_episodes", n_episodes)
+    if callable(getattr(policy, "predict", None)):
+
+        def act(obs: Any) -> Any:
+            return policy.predict(obs, deterministic=True)[0]
+
+    elif callable(policy):
+        act = policy
+    else:
+        raise ValueError(
+            "policy must have a predict(obs, deterministic) method or be a function of the "
+            f"observation, got {policy!r}"
+        )
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    collector = minari.DataCollector(FixedInfoKeys(env), record_infos=True)
+    try:
+        for episode in range(n_episodes):
+            obs, _ = collector.reset(seed=seed + episode)
+            done = False
+            while not done:
+                obs, _, terminated, truncated, _ = collector.step(act(obs))
+                done = terminated or truncated
+        return collector.create_dataset(dataset_id, **create_dataset_kwargs)
+    finally:
+        collector.close()  # and the env; removes the collector's temporary folder

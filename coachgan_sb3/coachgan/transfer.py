@@ -28,6 +28,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from torch import nn
 
 from coachgan_envs.checks import check_int
+from coachgan_envs.datasets import minari_last_infos
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.student import CoachGANStudent
@@ -57,6 +58,65 @@ class ISVSamples:
         if unknown or not names:
             raise ValueError(f"ISV columns must be among {list(self.columns)}, got {names}")
         return np.concatenate([self.columns[name] for name in names], axis=1)
+
+    @classmethod
+    def from_minari(
+        cls, dataset: Any, columns: Sequence[str], keep: Outcome = "is_success"
+    ) -> ISVSamples:
+        """The ISV of the episodes of a Minari dataset recorded with its infos
+        (:func:`~coachgan_envs.datasets.record_minari_dataset`), as :func:`record_isv` records
+        them from played episodes: the ``condition`` and ``columns`` entries of the ``info`` of
+        each kept episode's last step.
+
+        Args:
+            dataset: a ``minari.MinariDataset``, the id of a local one or its path.
+            columns: names of ``info`` entries to take as ISV (each a number or a flat array).
+            keep: which episodes to take: the name of a bool in the last ``info`` (default
+                ``"is_success"``) or a function of that ``info``.
+
+        Raises:
+            ValueError: if ``dataset`` is none of these or holds no infos, if ``columns`` is
+                empty, or if a kept episode's last ``info`` lacks ``condition`` or a column, or
+                holds a NaN "not yet" placeholder in one (its event did not happen: keep only
+                episodes where it did).
+        """
+        columns = list(columns)
+        if not columns:
+            raise ValueError("columns must name at least one ISV entry of the dataset's infos")
+        judge = _outcome(keep)
+        conditions, rows = [], {name: [] for name in columns}
+        infos = minari_last_infos(dataset)
+        for i, info in enumerate(infos):
+            if isinstance(keep, str) and keep not in info:
+                raise ValueError(
+                    f"keep {keep!r} is no entry of the last info of episode {i} of dataset; "
+                    f"it has {sorted(info)}"
+                )
+            if not judge(info):
+                continue
+            missing = [name for name in ["condition", *columns] if name not in info]
+            if missing:
+                raise ValueError(
+                    f"the last info of episode {i} of dataset has no {missing}; "
+                    f"it has {sorted(info)}"
+                )
+            values = {name: np.atleast_1d(np.asarray(info[name], np.float64)) for name in columns}
+            unset = [name for name, value in values.items() if not np.isfinite(value).all()]
+            if unset:
+                raise ValueError(
+                    f"episode {i} of dataset is kept but its {unset} are not finite (not yet "
+                    "happened); keep only episodes whose ISV event happened"
+                )
+            conditions.append(np.asarray(info["condition"], dtype=np.float64))
+            for name in columns:
+                rows[name].append(values[name])
+        n = len(conditions)
+        if not n:  # and nothing says the width of the condition
+            raise ValueError(f"keep={keep!r} keeps none of the {len(infos)} episodes of dataset")
+        return cls(
+            condition=np.array(conditions).reshape(n, -1),
+            columns={name: np.array(values).reshape(n, -1) for name, values in rows.items()},
+        )
 
 
 def _outcome(outcome: Outcome) -> Callable[[dict[str, Any]], bool]:

@@ -1,7 +1,8 @@
 import io
+import os
 import pathlib
 from collections import defaultdict
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 import torch
@@ -23,6 +24,7 @@ from stable_baselines3.td3.policies import Actor
 from torch.nn import functional as F
 
 from coachgan_envs.checks import check_int, check_number
+from coachgan_envs.datasets import is_minari_dataset, minari_observations
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
 from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
@@ -35,16 +37,39 @@ from coachgan_sb3.mbddpg.policies import (
 from coachgan_sb3.nn import frozen, wgan_critic_step
 from coachgan_sb3.serialization import CheckedLoad
 
+if TYPE_CHECKING:
+    from minari import MinariDataset
+
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
 DEMO_REWARD_MODES = ("replace", "add")
 
 
-def load_demonstrations(
-    demonstrations: np.ndarray | str | pathlib.Path, obs_dim: int
-) -> np.ndarray:
-    """Expert observations as a float32 ``(n, obs_dim)`` array, from an array or a .npz file."""
-    if isinstance(demonstrations, str | pathlib.Path):
+def _is_npz_file(demonstrations: Any) -> bool:
+    """Whether ``demonstrations`` names a .npz file: an existing file, or a name ending in
+    ``.npz`` (a missing one fails in ``np.load``, as it always did); other paths and names are
+    Minari datasets."""
+    if not isinstance(demonstrations, str | os.PathLike):
+        return False
+    path = pathlib.Path(demonstrations)
+    return path.suffix == ".npz" or path.is_file()
+
+
+def load_demonstrations(demonstrations: Any, obs_dim: int) -> np.ndarray:
+    """Expert observations as a float32 ``(n, obs_dim)`` array, from an array, a .npz file or
+    a Minari dataset.
+
+    The .npz file stays the light format: one file, read with numpy alone. A Minari dataset (a
+    ``minari.MinariDataset``, the id of a local one, or the path of its directory; the
+    ``minari`` extra) gives every observation of its episodes, ``Dict`` ones flattened as
+    ``FlattenObservation`` flattens them
+    (:func:`~coachgan_envs.datasets.minari_observations`).
+    """
+    if is_minari_dataset(demonstrations) or (
+        isinstance(demonstrations, str | os.PathLike) and not _is_npz_file(demonstrations)
+    ):
+        demonstrations = minari_observations(demonstrations, argument="demonstrations")
+    elif isinstance(demonstrations, str | os.PathLike):
         with np.load(demonstrations) as data:
             if "observations" not in data:
                 raise ValueError(
@@ -160,9 +185,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
             finite and >= 0.
         demonstrations: expert observations for the learned reward: an array of shape
-            ``(n, obs_dim)``, or a path to a ``.npz`` file with an ``observations`` array (and
-            optionally ``next_observations``, also used as expert states). ``None``: env reward
-            only.
+            ``(n, obs_dim)``; a path to a ``.npz`` file with an ``observations`` array (and
+            optionally ``next_observations``, also used as expert states); or a Minari dataset
+            (a ``minari.MinariDataset``, the id of a local one or the path of its directory:
+            every observation of its episodes). ``None``: env reward only.
         demo_reward: how the demonstration reward L(s') - L(s) is used: ``"replace"`` the
             environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``).
         demo_train_freq: update L every ``demo_train_freq`` gradient steps (an int >= 1;
@@ -220,7 +246,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         policy_correction: bool = False,
         transition_critic_steps: int = 2,
         gradient_penalty_weight: float = 10.0,
-        demonstrations: np.ndarray | str | pathlib.Path | None = None,
+        demonstrations: "np.ndarray | str | os.PathLike[str] | MinariDataset | None" = None,
         demo_reward: str = "replace",
         demo_train_freq: int = 1,
         stats_window_size: int = 100,
