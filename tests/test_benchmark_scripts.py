@@ -15,7 +15,7 @@ from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
-from coachgan_sb3.coachgan import ConditionalWGANGP
+from coachgan_sb3.coachgan import CoachGANStudent, ConditionalWGANGP
 
 MODELS = (
     "expert",
@@ -170,3 +170,27 @@ def test_arm_cost_compares_a_student_with_ppo_from_scratch(tmp_path):
     if reached:
         assert row["cost_ratio"] == pytest.approx(reached[0] / ppo["train_seconds"])
     assert (tmp_path / "arm_cost.png").stat().st_size > 10_000
+
+
+def test_transfer_diagnostics_split_the_misses_of_retrained_students(tmp_path):
+    launches = LaunchRanges().sample(np.random.default_rng(0), 300)
+    env = Tennis2DEnv(n_joints=5, control="pose")
+    poses, found = find_intercepting_poses(env.arm, launches, np.random.default_rng(1))
+    teacher = ConditionalWGANGP(5, 2, hidden=(16,))
+    teacher.fit(launches[found], env.arm.tool_position(poses[found]), n_steps=30)
+    CoachGANStudent("MlpPolicy", env, teacher=teacher).save(
+        tmp_path / "run" / "student_actual_kinematics.zip"
+    )
+    args = ["-m", "benchmarks.coachgan_transfer_diagnostics", "--run", str(tmp_path / "run")]
+    args += ["--out", str(tmp_path), "--kinds", "actual_kinematics", "--student-seeds", "0", "1"]
+    subprocess.run(
+        [sys.executable, *args, "--steps", "20", "--launches", "40"],
+        check=True,
+        capture_output=True,
+        cwd=ROOT,
+    )
+    rows = json.loads((tmp_path / "diagnostics.json").read_text())["students"]
+    assert list(rows) == [f"actual_kinematics, student seed {s}" for s in (0, 1)]
+    for row in rows.values():
+        missed = round(40 * (1 - row["interception"]))
+        assert row["link_first"] + row["no_contact"] == missed and np.isfinite(row["verdict"])
