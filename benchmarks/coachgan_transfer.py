@@ -134,7 +134,7 @@ def run_seed(
 
     # Needs nothing but the student's arm, so it learns while the expert does
     learned_fk_job = worker.submit(fit_in_worker, LearnedFK(arm5), seed, seed=seed)
-    log(f"[seed {seed}] expert: PPO, {preset.expert_steps} steps")
+    log(f"[seed {seed}] expert: PPO, up to {preset.expert_steps} steps (to validation 0.98)")
     with clock("expert: PPO (the learned FK beside it)"):
         expert, seconds["expert"] = timed(
             train_expert,
@@ -143,6 +143,7 @@ def run_seed(
             n_joints=EXPERT_JOINTS,
             progress_bar=progress,
         )
+    extra["expert_steps"] = int(expert.num_timesteps)
     with clock("expert: scoring"):
         wrapped = NormalizedPolicy(expert)
         played = play_policy(wrapped, env4, held)
@@ -152,7 +153,7 @@ def run_seed(
                 arm4, first_action_poses(wrapped, env4, held), held
             ),
         }
-    log(f"  expert: {results['expert']}")
+    log(f"  expert ({extra['expert_steps']} steps): {results['expert']}")
 
     log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
     with clock("ISV dataset"):
@@ -255,6 +256,7 @@ def run_seed(
                 n_joints=STUDENT_JOINTS,
                 callback=TimeBudget(transfer),
                 progress_bar=False,
+                target_interception=None,  # for the whole of the transfer's time
             )
             extra["ppo_scratch_steps"] = int(scratch.num_timesteps)
             wrapped5 = NormalizedPolicy(scratch)

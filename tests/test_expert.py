@@ -1,6 +1,7 @@
 """The PPO expert recipe: keeping the weights that intercepted the most validation launches."""
 
 import numpy as np
+import pytest
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.logger import configure
@@ -33,6 +34,23 @@ def test_train_expert_evaluates_on_schedule_and_returns_the_best_weights():
     # The returned model plays the validation launches exactly as the best evaluation did.
     replay = play_policy(NormalizedPolicy(model), env, launches())["interception"]
     assert replay == keep.best_interception
+
+
+def test_training_stops_at_the_first_validation_that_reaches_the_target():
+    env = Tennis2DEnv(n_joints=4, control="pose")
+    kwargs = {"n_envs": 2, "seed": 2, "validation_launches": 0, "n_steps": 128, "batch_size": 64}
+    full = KeepBestInterception(env, launches(), eval_freq=256)
+    train_expert(2048, callback=full, **kwargs)
+    scores = [score for _, score in full.history]
+    # A target the full run reaches at its k-th validation, not before
+    target = sorted(set(scores))[-2] if len(set(scores)) > 1 else scores[0]
+    k = next(i for i, score in enumerate(scores) if score >= target)
+    stopped = KeepBestInterception(env, launches(), eval_freq=256, target=target)
+    model = train_expert(2048, callback=stopped, **kwargs)
+    assert stopped.history == full.history[: k + 1]
+    assert model.num_timesteps == full.history[k][0] < 2048 or k == len(scores) - 1
+    with pytest.raises(ValueError, match=r"target must be None or in \(0, 1\], got 1.5"):
+        KeepBestInterception(env, launches(), eval_freq=256, target=1.5)
 
 
 def test_keep_best_restores_the_weights_and_statistics_of_the_best_evaluation():

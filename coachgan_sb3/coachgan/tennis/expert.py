@@ -10,7 +10,10 @@ The recipe (measured in ``benchmarks/RESULTS.md``): 8 envs, observations normali
 0, and a ``contact_bonus`` of 2 on top of the paper's eq. 6 reward; the bonus pays for the
 interception itself, which is the skill CoachGAN transfers. PPO's interception rate wanders by a
 few points between updates even late in training, so :func:`train_expert` keeps the weights
-that intercepted most of a set of validation launches (:class:`KeepBestInterception`).
+that intercepted most of a set of validation launches (:class:`KeepBestInterception`), and
+stops as soon as a validation reaches the target (0.98 of 200 launches; the budget of 800k
+steps is the cap): on seed 0 the validations read 0.93, 0.97 and 0.99 after 150k, 200k and
+250k steps, then wandered between 0.945 and 0.99 for the next 550k.
 """
 
 from __future__ import annotations
@@ -70,7 +73,8 @@ def train_expert(
     progress_bar: bool = False,
     verbose: int = 0,
     validation_launches: int = 200,
-    eval_freq: int = 100_000,
+    eval_freq: int = 50_000,
+    target_interception: float | None = 0.98,
     env_kwargs: dict[str, Any] | None = None,
     **ppo_kwargs: Any,
 ) -> PPO:
@@ -79,8 +83,11 @@ def train_expert(
 
     With ``validation_launches > 0`` the returned model holds the weights (and observation
     statistics) that intercepted the most of that many validation launches, evaluated every
-    ``eval_freq`` steps and at the end; ``0`` returns the last weights. ``env_kwargs`` are
-    more Tennis2D arguments (e.g. ``link_lengths``) for the training and validation envs.
+    ``eval_freq`` steps and at the end, and training stops at the first validation that
+    reaches ``target_interception`` (``None``: never; ``total_timesteps`` is then the whole
+    budget, otherwise its cap); ``validation_launches=0`` returns the last weights after
+    ``total_timesteps``. ``env_kwargs`` are more Tennis2D arguments (e.g. ``link_lengths``)
+    for the training and validation envs.
     """
     env_kwargs = env_kwargs or {}
     venv = VecNormalize(
@@ -98,27 +105,38 @@ def train_expert(
             np.random.default_rng(VALIDATION_SEED), validation_launches
         )
         env = Tennis2DEnv(n_joints=n_joints, control=EXPERT_ENV_KWARGS["control"], **env_kwargs)
-        callbacks.append(KeepBestInterception(env, launches, eval_freq, verbose=verbose))
+        callbacks.append(
+            KeepBestInterception(env, launches, eval_freq, target_interception, verbose=verbose)
+        )
     return model.learn(total_timesteps, callback=callbacks, progress_bar=progress_bar)
 
 
 class KeepBestInterception(BaseCallback):
     """Every ``eval_freq`` env steps and at the end of training, play ``launches`` on ``env``
-    with the deterministic policy; when training ends, restore the weights and observation
-    statistics that intercepted the most.
+    with the deterministic policy; stop training when an evaluation reaches ``target``; when
+    training ends, restore the weights and observation statistics that intercepted the most.
 
     Args:
         env: an unwrapped Tennis2D env with the training env's arm and control.
         launches: ``(n, 5)`` validation launch conditions.
         eval_freq: env steps (summed over the vectorised envs) between evaluations.
+        target: the interception (of ``launches``) that ends training, in ``(0, 1]``; ``None``:
+            train for the whole budget.
         verbose: 1 prints every evaluation.
     """
 
     def __init__(
-        self, env: Tennis2DEnv, launches: np.ndarray, eval_freq: int, verbose: int = 0
+        self,
+        env: Tennis2DEnv,
+        launches: np.ndarray,
+        eval_freq: int,
+        target: float | None = None,
+        verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
-        self.env, self.launches, self.eval_freq = env, launches, eval_freq
+        if target is not None and not 0.0 < target <= 1.0:
+            raise ValueError(f"target must be None or in (0, 1], got {target!r}")
+        self.env, self.launches, self.eval_freq, self.target = env, launches, eval_freq, target
         self.best_interception = -1.0
         self.history: list[tuple[int, float]] = []  # (num_timesteps, interception)
 
@@ -146,6 +164,7 @@ class KeepBestInterception(BaseCallback):
         if self.num_timesteps >= self._next:
             self._next += self.eval_freq
             self._evaluate()
+            return self.target is None or self.history[-1][1] < self.target
         return True
 
     def _on_training_end(self) -> None:
