@@ -20,8 +20,9 @@ For every (links, student seed) it reports:
   gradient to bring it back (issue 19's collapsed students held their distal joints at the
   limit, folded, for the far goals).
 
-``--distance-warmup N`` and ``--saturation-penalty W`` train the students with those
-``CoachGANStudent`` arguments (W = 0: as before the penalty existed).
+``--links N ...`` names arms of N equal links, ``--arms NAME ...`` the study's arms (default
+``--links 3 4``). ``--distance-warmup N`` and ``--saturation-penalty W`` train the students
+with those ``CoachGANStudent`` arguments (W = 0: as before the penalty existed).
 
 Writes ``OUT/diagnostics.json``. Usage::
 
@@ -33,12 +34,14 @@ Writes ``OUT/diagnostics.json``. Usage::
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
 
 import coachgan_envs  # noqa: F401  (registers the reachers)
+from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
 from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.reacher.evaluation import disc_goals, score_student
@@ -52,14 +55,14 @@ VALIDATION_SEED = 99
 
 def diagnose(
     teacher: ConditionalWGANGP,
-    n_links: int,
+    arm_kwargs: dict[str, Any],
     student_seed: int,
     steps: int,
     goals: np.ndarray,
     distance_warmup: int = 0,
     saturation_penalty: float = 1.0,
 ) -> dict[str, float]:
-    env = gym.make("PlanarReacher-v0", n_links=n_links, control="pose")
+    env = gym.make("PlanarReacher-v0", **arm_kwargs, control="pose")
     fk = AnalyticFK(env.unwrapped.arm, point="tool_tip")
     student = CoachGANStudent(
         "MlpPolicy",
@@ -107,7 +110,10 @@ def main() -> None:
     parser = study_parser(__doc__)
     parser.add_argument("--run", type=Path, required=True, help="a seed folder of the study")
     add_out(parser)
-    parser.add_argument("--links", type=int, nargs="+", default=[3, 4])
+    parser.add_argument("--links", type=int, nargs="+", default=[], help="equal-link arms")
+    parser.add_argument(
+        "--arms", nargs="+", choices=list(STUDENT_ARMS), default=[], help="the study's arms"
+    )
     parser.add_argument("--student-seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument("--steps", type=int, default=STUDENT_STEPS)
     parser.add_argument("--goals", type=int, default=HELD_OUT)
@@ -120,16 +126,20 @@ def main() -> None:
     teacher = ConditionalWGANGP.load(args.run / "teacher.pt")
     disc = gym.make("PlanarReacher-v0").unwrapped.target_radius
     goals = disc_goals(np.random.default_rng(HELD_OUT_SEED), args.goals, radius=disc)
+    arms = {f"{n} links": {"n_links": n} for n in args.links or ([] if args.arms else [3, 4])}
+    for name in args.arms:
+        lengths = STUDENT_ARMS[name]
+        arms[name.replace("_", " ")] = {"n_links": len(lengths), "link_lengths": lengths}
     rows = {
-        f"{n} links, student seed {s}": diagnose(
-            teacher, n, s, args.steps, goals, args.distance_warmup, args.saturation_penalty
+        f"{arm}, student seed {s}": diagnose(
+            teacher, kwargs, s, args.steps, goals, args.distance_warmup, args.saturation_penalty
         )
-        for n in args.links
+        for arm, kwargs in arms.items()
         for s in args.student_seeds
     }
     print_table(
         [
-            ("student", "<26"),
+            ("student", "<34"),
             ("success", ">8.3f"),
             ("verdict", ">8.3f"),
             ("missed", ">7d"),
