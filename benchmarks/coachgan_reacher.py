@@ -244,11 +244,12 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     ax.set_title("Fingertips relative to their goals (circle: 20 mm radius)")
 
     ax = axes[2]
-    labels = [n.replace("_", "\n") for n in summary]
+    # "student_5_unequal_links" -> "5 unequal", "untrained_student_3_links" -> "untrained 3"
+    labels = [n.replace("student_", "").replace("_links", "").replace("_", " ") for n in summary]
     means, stds = mean_bars(ax, summary, "success", labels, color="0.6", capsize=3)
     for i, (m, sd) in enumerate(zip(means, stds, strict=True)):
-        ax.text(i, m + sd + 0.02, f"{m:.2f}", ha="center", fontsize=8)
-    ax.tick_params(axis="x", labelsize=7)
+        ax.text(i, m + sd + 0.02, f"{m:.2f}", ha="center", fontsize=7)
+    ax.tick_params(axis="x", labelsize=7, labelrotation=60)
     ax.set_ylim(0, 1.15)
     ax.set_ylabel("success rate")
     ax.set_title(
