@@ -244,8 +244,8 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     ax.set_title("Fingertips relative to their goals (circle: 20 mm radius)")
 
     ax = axes[2]
-    # "student_5_unequal_links" -> "5 unequal", "untrained_student_3_links" -> "untrained 3"
-    labels = [n.replace("student_", "").replace("_links", "").replace("_", " ") for n in summary]
+    # "student_5_unequal_links" -> "5 unequal links"
+    labels = [n.replace("student_", "").replace("_", " ") for n in summary]
     means, stds = mean_bars(ax, summary, "success", labels, color="0.6", capsize=3)
     for i, (m, sd) in enumerate(zip(means, stds, strict=True)):
         ax.text(i, m + sd + 0.02, f"{m:.2f}", ha="center", fontsize=7)
