@@ -90,10 +90,10 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             as soon as its score reaches the expert's *average*, parking it on the rim of the
             region the critic prefers rather than at its centre.
         distance_warmup: gradient steps (>= 0) that descend the ``"distance"`` loss before
-            ``loss`` takes over: they start the generator near the fake expert's solution for
-            every condition, where the critic's landscape alone can leave a generator, from
-            some initial weights, parked on the wrong region for part of the condition space
-            (``benchmarks.coachgan_reacher_diagnostics``). 0 (default): ``loss`` from the start.
+            ``loss`` takes over, starting the generator near the fake expert's solution for
+            every condition. 0 (default): ``loss`` from the start. On the reachers it did not
+            add to the saturation penalty and the screened restarts of
+            :func:`~coachgan_sb3.coachgan.transfer.teach_student` (``benchmarks/RESULTS.md``).
         saturation_penalty: weight (>= 0, finite) of a penalty added to every loss, the squared
             excess of the generator's pre-``tanh`` outputs over ``SATURATION_BOUND`` (2.5,
             1.3% of a joint's half range from its limit). Without it a generator can push a
