@@ -16,7 +16,7 @@ held, ball flown (paper Figure 11); the balls are then played out for the wall a
 Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
 ``OUT/fig8_solutions.png`` and ``OUT/fig11_interception.png``. Usage::
 
-    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~10 min
+    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
 """
 
