@@ -101,3 +101,19 @@ def test_the_tennis_transfer_repeats_bit_for_bit():
     assert first_data.equals(second_data) and len(first_data) == 30
     assert first_data.intercepted.sum() >= 2  # the teacher had contacts to learn from
     np.testing.assert_array_equal(first_poses, second_poses)
+
+
+def test_train_expert_passes_env_kwargs_to_the_training_envs():
+    lengths = (0.7, 0.5, 0.3)
+    model = train_expert(
+        256,
+        n_envs=2,
+        n_joints=3,
+        env_kwargs={"link_lengths": lengths},
+        validation_launches=4,
+        eval_freq=256,
+        n_steps=128,
+        batch_size=64,
+    )
+    arms = model.get_env().get_attr("arm")
+    assert [arm.link_lengths for arm in arms] == [lengths, lengths]
