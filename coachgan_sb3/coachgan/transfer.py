@@ -84,7 +84,7 @@ class ISVSamples:
         if not columns:
             raise ValueError("columns must name at least one ISV entry of the dataset's infos")
         judge = _outcome(keep)
-        conditions, rows = [], {name: [] for name in columns}
+        conditions, rows = [], []
         infos = minari_last_infos(dataset)
         for i, info in enumerate(infos):
             if isinstance(keep, str) and keep not in info:
@@ -94,29 +94,44 @@ class ISVSamples:
                 )
             if not judge(info):
                 continue
-            missing = [name for name in ["condition", *columns] if name not in info]
-            if missing:
-                raise ValueError(
-                    f"the last info of episode {i} of dataset has no {missing}; "
-                    f"it has {sorted(info)}"
-                )
-            values = {name: np.atleast_1d(np.asarray(info[name], np.float64)) for name in columns}
-            unset = [name for name, value in values.items() if not np.isfinite(value).all()]
+            values = _isv_values(info, ["condition", *columns], f"episode {i} of dataset")
+            unset = [name for name in columns if not np.isfinite(values[name]).all()]
             if unset:
                 raise ValueError(
                     f"episode {i} of dataset is kept but its {unset} are not finite (not yet "
                     "happened); keep only episodes whose ISV event happened"
                 )
-            conditions.append(np.asarray(info["condition"], dtype=np.float64))
-            for name in columns:
-                rows[name].append(values[name])
-        n = len(conditions)
-        if not n:  # and nothing says the width of the condition
+            conditions.append(values.pop("condition"))
+            rows.append(values)
+        if not conditions:  # and nothing says the width of the condition
             raise ValueError(f"keep={keep!r} keeps none of the {len(infos)} episodes of dataset")
+        return cls._stack(conditions, rows, columns, conditions[0].size)
+
+    @classmethod
+    def _stack(
+        cls,
+        conditions: list[np.ndarray],
+        rows: list[dict[str, np.ndarray]],
+        columns: Sequence[str],
+        condition_dim: int,
+    ) -> ISVSamples:
+        """Samples of one condition and one ``{column: values}`` row per kept episode."""
+        n = len(conditions)
         return cls(
-            condition=np.array(conditions).reshape(n, -1),
-            columns={name: np.array(values).reshape(n, -1) for name, values in rows.items()},
+            condition=np.array(conditions).reshape(n, condition_dim),
+            columns={
+                name: np.array([row[name] for row in rows]).reshape(n, -1) for name in columns
+            },
         )
+
+
+def _isv_values(info: dict[str, Any], names: Sequence[str], episode: str) -> dict[str, np.ndarray]:
+    """The entries ``names`` of an episode's last ``info`` as flat float64 arrays; a
+    ValueError naming ``episode`` if some are missing."""
+    missing = [name for name in names if name not in info]
+    if missing:
+        raise ValueError(f"the last info of {episode} has no {missing}; it has {sorted(info)}")
+    return {name: np.atleast_1d(np.asarray(info[name], dtype=np.float64)) for name in names}
 
 
 def _outcome(outcome: Outcome) -> Callable[[dict[str, Any]], bool]:
@@ -178,27 +193,16 @@ def record_isv(
     if not columns:
         raise ValueError("columns must name at least one ISV entry of the env's info")
     act, kept = _acting(expert), _outcome(keep)
-    conditions, rows = [], {name: [] for name in columns}
+    conditions, rows = [], []
     for episode in range(n_episodes):
         obs, _ = env.reset(seed=seed if episode == 0 else None)
         condition = np.array(env.unwrapped.condition, dtype=np.float64)
         info = _play(env, obs, lambda o: act.predict(o, deterministic=deterministic)[0])
         if not kept(info):
             continue
-        missing = [name for name in columns if name not in info]
-        if missing:
-            raise ValueError(
-                f"the last info of a kept episode has no {missing}; it has {sorted(info)}"
-            )
+        rows.append(_isv_values(info, columns, "a kept episode"))
         conditions.append(condition)
-        for name in columns:
-            rows[name].append(np.atleast_1d(np.asarray(info[name], dtype=np.float64)))
-    return ISVSamples(
-        condition=np.array(conditions).reshape(-1, dim),
-        columns={
-            name: np.array(values).reshape(len(conditions), -1) for name, values in rows.items()
-        },
-    )
+    return ISVSamples._stack(conditions, rows, columns, dim)
 
 
 def fit_teacher(
