@@ -25,16 +25,16 @@ class StepCounter(gym.Wrapper):
         return self.env.step(action)
 
 
-def run_benchmark(name: str, out: Path, *args: str) -> dict:
+def run_benchmark(name: str, out: Path, *args: str, result: str = "results.json") -> dict:
     """Run ``python -m benchmarks.<name> --out out *args`` from the repository root (failing on
-    a non-zero exit) and return the ``results.json`` it wrote."""
+    a non-zero exit) and return the JSON file ``result`` it wrote in ``out``."""
     subprocess.run(
         [sys.executable, "-m", f"benchmarks.{name}", "--out", str(out), *args],
         check=True,
         capture_output=True,
         cwd=ROOT,
     )
-    return json.loads((out / "results.json").read_text())
+    return json.loads((out / result).read_text())
 
 
 def rewrite_zip_member(src: Path, dst: Path, member: str, edit: Callable[[bytes], bytes]) -> Path:

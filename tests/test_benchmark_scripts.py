@@ -1,13 +1,10 @@
 """The study scripts run end to end on tiny settings and write what they promise."""
 
-import json
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
-from helpers import ROOT, run_benchmark
+from helpers import run_benchmark
 
 from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
@@ -69,9 +66,10 @@ def test_coachgan_reacher_smoke(tmp_path):
 
 
 def test_tennis_containment_counts_no_ball_outside(tmp_path):
-    args = ["-m", "benchmarks.tennis_containment", "--steps", "400", "--out", str(tmp_path)]
-    subprocess.run([sys.executable, *args], check=True, capture_output=True, cwd=ROOT)
-    rows = json.loads((tmp_path / "containment.json").read_text())["results"]
+    containment = run_benchmark(
+        "tennis_containment", tmp_path, "--steps", "400", result="containment.json"
+    )
+    rows = containment["results"]
     assert len(rows) == 8
     for row in rows.values():
         assert row["episodes"] > 0 and row["ball_left_court"] == 0
@@ -85,15 +83,10 @@ def test_coachgan_reacher_diagnostics_reads_a_saved_teacher(tmp_path):
     teacher = ConditionalWGANGP(2, 2, hidden=(16,))
     teacher.fit(goals, goals, n_steps=30)
     teacher.save(tmp_path / "run" / "teacher.pt")
-    args = ["-m", "benchmarks.coachgan_reacher_diagnostics", "--run", str(tmp_path / "run")]
-    args += ["--out", str(tmp_path), "--links", "3", "--student-seeds", "0", "1"]
-    subprocess.run(
-        [sys.executable, *args, "--steps", "20", "--goals", "30"],
-        check=True,
-        capture_output=True,
-        cwd=ROOT,
-    )
-    rows = json.loads((tmp_path / "diagnostics.json").read_text())["students"]
+    args = ["--run", str(tmp_path / "run"), "--links", "3", "--student-seeds", "0", "1"]
+    args += ["--steps", "20", "--goals", "30"]
+    diagnostics = "coachgan_reacher_diagnostics"
+    rows = run_benchmark(diagnostics, tmp_path, *args, result="diagnostics.json")["students"]
     assert list(rows) == ["3 links, student seed 0", "3 links, student seed 1"]
     for row in rows.values():
         assert 0 <= row["missed"] <= 30 and 0.0 <= row["success"] <= 1.0
@@ -181,15 +174,10 @@ def test_transfer_diagnostics_split_the_misses_of_retrained_students(tmp_path):
     CoachGANStudent("MlpPolicy", env, teacher=teacher).save(
         tmp_path / "run" / "student_actual_kinematics.zip"
     )
-    args = ["-m", "benchmarks.coachgan_transfer_diagnostics", "--run", str(tmp_path / "run")]
-    args += ["--out", str(tmp_path), "--kinds", "actual_kinematics", "--student-seeds", "0", "1"]
-    subprocess.run(
-        [sys.executable, *args, "--steps", "20", "--launches", "40"],
-        check=True,
-        capture_output=True,
-        cwd=ROOT,
-    )
-    rows = json.loads((tmp_path / "diagnostics.json").read_text())["students"]
+    args = ["--run", str(tmp_path / "run"), "--kinds", "actual_kinematics"]
+    args += ["--student-seeds", "0", "1", "--steps", "20", "--launches", "40"]
+    diagnostics = "coachgan_transfer_diagnostics"
+    rows = run_benchmark(diagnostics, tmp_path, *args, result="diagnostics.json")["students"]
     assert list(rows) == [f"actual_kinematics, student seed {s}" for s in (0, 1)]
     for row in rows.values():
         missed = round(40 * (1 - row["interception"]))
