@@ -13,6 +13,7 @@ from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent, ConditionalWGANGP
 from coachgan_sb3.coachgan.reacher.evaluation import (
     disc_goals,
     goal_isv,
+    reach_goals,
     reach_with_held_poses,
     score_student,
 )
@@ -91,3 +92,26 @@ def test_score_student_reports_env_and_analytic_success(reacher_played):
     assert 0.0 <= scores["success"] <= scores["reached_at_some_step"] <= 1.0
     again, _ = score_student(student, env, goals, seed=0, env_seed=1)
     assert again == scores
+
+
+def test_reach_goals_plays_goal_k_of_each_round_on_copy_k_seeded_seed_plus_k():
+    """Side by side or one at a time, an episode depends only on its copy's seed and place."""
+    env = gym.make("PlanarReacher-v0", n_links=2, control="pose")
+    arm = env.unwrapped.arm
+    poses = arm.sample_poses(np.random.default_rng(4), 7)
+    goals = arm.forward_kinematics(poses).tool_tip
+    actions = arm.normalize(poses).astype(np.float32)
+
+    def act(indices, observations):
+        assert observations.shape == (len(indices), env.observation_space.shape[0])
+        return actions[indices]
+
+    together = reach_goals(env, goals, act, seed=10, n_envs=3, episode_steps=20)
+    np.testing.assert_array_equal(together.condition, goals)
+    for k in range(3):  # copy k plays goals k, k + 3, ... in turn, its first reset seeded 10 + k
+        rows = np.arange(k, 7, 3)
+        alone = reach_goals(
+            env, goals[rows], lambda i, _, rows=rows: actions[rows[i]], 10 + k, 1, 20
+        )
+        for name in type(alone).fields:
+            np.testing.assert_array_equal(getattr(together, name)[rows], getattr(alone, name))

@@ -9,6 +9,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector.utils import concatenate, create_empty_array
 from gymnasium.wrappers import TimeLimit
 
 from coachgan_envs import max_episode_steps
@@ -16,13 +17,6 @@ from coachgan_envs.arm import ArmSpec
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.wrappers import GoalISVRecorder
 from coachgan_sb3.coachgan.student import CoachGANStudent
-
-
-def _stack(observations: list[Any]) -> Any:
-    """A batch of observations (arrays, or the dicts of a goal env)."""
-    if isinstance(observations[0], dict):
-        return {key: np.stack([o[key] for o in observations]) for key in observations[0]}
-    return np.stack(observations)
 
 
 def reach_goals(
@@ -35,20 +29,37 @@ def reach_goals(
 ) -> GoalISVDataset:
     """Play one episode of ``episode_steps`` steps per goal and record it
     (:class:`~coachgan_envs.wrappers.GoalISVRecorder`); row ``i`` of the dataset is goal ``i``.
-    ``episode_steps=None`` plays an episode of ``env``'s time limit
-    (:func:`~coachgan_envs.max_episode_steps`).
 
-    ``env`` is a planar reacher (``PlanarReacherEnv`` or its goal variant; wrappers are dropped);
-    ``n_envs`` copies of it play side by side, so that ``act(indices, observations)`` returns
-    the actions of a batch of episodes (the goals' indices and their stacked observations) in
-    one call. The first reset of copy ``k`` is seeded with ``seed + k``, which fixes the
-    initial joint noise of every episode. The dataset's ``goal_reached`` says whether the goal
-    was reached at some step, ``final_success`` whether the episode ended within the radius.
+    ``n_envs`` copies of ``env`` play side by side: goals ``j * n_envs .. (j + 1) * n_envs - 1``
+    in round ``j``, goal ``j * n_envs + k`` on copy ``k``, whose first reset is seeded
+    ``seed + k`` (which fixes the initial joint noise of every episode).
+
+    Args:
+        env: a planar reacher (``PlanarReacherEnv`` or its goal variant); its wrappers are
+            dropped, and it is copy 0 (the others are made from its arguments).
+        goals: ``(n, 2)`` goals.
+        act: ``act(indices, observations)``, the actions of a round: the indices of its goals
+            and their observations, batched (a dict of arrays for a goal env).
+        seed: seed of the copies' first resets; ``None`` leaves ``env``'s random state as it
+            is and the other copies unseeded.
+        n_envs: copies played side by side.
+        episode_steps: steps of an episode; ``None``: ``env``'s time limit
+            (:func:`~coachgan_envs.max_episode_steps`).
+
+    Returns:
+        One row per goal: ``goal_reached`` says whether the goal was reached at some step,
+        ``final_success`` whether the episode ended within the radius.
     """
     goals = np.asarray(goals, dtype=np.float64)
     if episode_steps is None:
         episode_steps = max_episode_steps(env)
     reacher = env.unwrapped
+    space = reacher.observation_space
+    # Not SB3's DummyVecEnv and evaluate_policy (tried): every episode has its own goal, which
+    # the DummyVecEnv's automatic reset (no options) cannot pass without a wrapper handing each
+    # reset its goal, and evaluate_policy splits the episodes its own way and batches idle envs
+    # too, which moves a policy's float32 actions in their last bits when len(goals) is not a
+    # multiple of n_envs. Gymnasium's vector envs give every env the same reset options.
     # The envs are EzPickle: a pickle round trip makes a fresh env of the same arguments.
     copies = [reacher] + [pickle.loads(pickle.dumps(reacher)) for _ in range(1, n_envs)]
     recorders = [GoalISVRecorder(TimeLimit(e, max_episode_steps=episode_steps)) for e in copies]
@@ -58,12 +69,13 @@ def reach_goals(
         seeds = [seed + k if seed is not None and start == 0 else None for k in range(n_envs)]
         observations = []
         for k, i in enumerate(indices):
-            options = {"target": goals[i]}
+            options = {"condition": goals[i]}
             observations.append(recorders[k].reset(seed=seeds[k], options=options)[0])
             owners[k].append(int(i))
         # The reachers never terminate: every episode is truncated after episode_steps.
         for _ in range(episode_steps):
-            actions = act(indices, _stack(observations))
+            batch = concatenate(space, observations, create_empty_array(space, len(indices)))
+            actions = act(indices, batch)
             playing = zip(recorders[: len(indices)], actions, strict=True)
             observations = [rec.step(a)[0] for rec, a in playing]
     used = [k for k, rows in enumerate(owners) if rows]
