@@ -53,8 +53,21 @@ PPO_KWARGS: dict[str, Any] = {
 def make_tennis_vec_env(
     n_envs: int = 8, seed: int = 0, n_joints: int = 4, **env_kwargs: Any
 ) -> VecEnv:
-    """``n_envs`` Tennis2D envs of the recipe (:data:`EXPERT_ENV_KWARGS`, then ``env_kwargs``),
-    each inside an :class:`ISVRecorder`, seeded ``seed + i``: SB3's ``make_vec_env``."""
+    """The recipe's training envs: SB3's ``make_vec_env`` of ``Tennis2D-v0`` with the recipe's
+    arguments and an :class:`ISVRecorder` around each env's ``Monitor``.
+
+    A name of its own only for the recipe's arguments, so that :func:`train_expert` and
+    :func:`~coachgan_sb3.coachgan.tennis.isv_data.record_isv` build their envs in one place.
+
+    Args:
+        n_envs: envs of the ``DummyVecEnv``.
+        seed: env ``i``'s first reset (and action space) is seeded ``seed + i``.
+        n_joints: joints of the arm.
+        env_kwargs: more Tennis2D arguments, over :data:`EXPERT_ENV_KWARGS`.
+
+    Returns:
+        The vector env; ``venv.env_method("dataset")`` gives each env's recorded episodes.
+    """
     kwargs = {**EXPERT_ENV_KWARGS, "n_joints": n_joints, **env_kwargs}
     return make_vec_env("Tennis2D-v0", n_envs, seed, env_kwargs=kwargs, wrapper_class=ISVRecorder)
 
