@@ -59,6 +59,7 @@ from benchmarks.harness import (
     timed,
     write_json,
 )
+from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 from coachgan_sb3 import AnalyticFK, ConditionalWGANGP
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.reacher.evaluation import (
@@ -120,8 +121,15 @@ PRESETS = {
 }
 
 
-def run_seed(seed: int, preset: Preset, isv: str, log, out: Path) -> tuple[dict, dict]:
+def run_seed(seed: int, preset: dict, isv: str, out: str) -> dict:
+    """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
+    results, seconds and extras, and under ``"figure"`` what :func:`make_figure` draws of it."""
+    preset = Preset(**preset)
     torch.manual_seed(seed)
+
+    def log(msg: str) -> None:
+        print(msg, flush=True)
+
     expert_env = gym.make(EXPERT_ENV_ID, n_links=EXPERT_LINKS)
     radius = expert_env.unwrapped.target_radius
     held = disc_goals(np.random.default_rng(HELD_OUT_SEED), preset.held_out, radius)
@@ -158,11 +166,15 @@ def run_seed(seed: int, preset: Preset, isv: str, log, out: Path) -> tuple[dict,
     )
     extra["teacher_calibration"] = teacher.calibration
     # What a rerun needs to diagnose this seed (benchmarks.coachgan_reacher_diagnostics)
-    artifacts = out / f"seed{seed}"
+    artifacts = Path(out) / f"seed{seed}"
     dataset.save(artifacts / "isv_dataset.npz")
     teacher.save(artifacts / "teacher.pt")
 
-    figures = {"held": held, "expert_fingertips": played.final_fingertip, "students": {}}
+    figure = {
+        "held": held.tolist(),
+        "expert_fingertips": played.final_fingertip.tolist(),
+        "students": {},
+    }
     for arm_name, lengths in STUDENT_ARMS.items():
         env = gym.make(
             "PlanarReacher-v0", n_links=len(lengths), link_lengths=lengths, control="pose"
@@ -189,9 +201,18 @@ def run_seed(seed: int, preset: Preset, isv: str, log, out: Path) -> tuple[dict,
             screen_steps=preset.screen_steps,
         )
         results[name], tips = score_student(student, env, held, seed, env_seed=HELD_OUT_SEED)
-        figures["students"][arm_name] = (env.unwrapped.arm, student, tips)
+        figure["students"][arm_name] = {
+            "poses": [arm_line(env.unwrapped.arm, student, g, k) for k, g in enumerate(held[:4])],
+            "fingertips": tips.tolist(),
+        }
         log(f"  {name}: {results[name]}")
-    return {"results": results, "seconds": seconds, "extra": extra}, figures
+    return {"results": results, "seconds": seconds, "extra": extra, "figure": figure}
+
+
+def arm_line(arm, student, goal: np.ndarray, seed: int) -> list[list[float]]:
+    """The joints and the fingertip of the student's pose sampled for ``goal``, base first."""
+    kinematics = arm.forward_kinematics(student.sample_poses(goal[None], seed=seed)[0])
+    return np.vstack([kinematics.joints, kinematics.tool_tip]).tolist()
 
 
 def summarize(per_seed: list[dict]) -> dict[str, dict]:
@@ -206,8 +227,10 @@ def summarize(per_seed: list[dict]) -> dict[str, dict]:
 
 
 def make_figure(figs: dict, summary: dict, out: Path) -> Path:
+    """The first seed's student poses and fingertips on the held-out goals (its run's
+    ``"figure"`` entry), and every model's success over the seeds."""
     plt = pyplot()
-    held, radius = figs["held"], 0.02
+    held, radius = np.asarray(figs["held"]), 0.02
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.2))
     ax = axes[0]
     cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]  # 10 colours, 6 arms
@@ -215,9 +238,8 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     for k, goal in enumerate(held[:4]):
         ax.add_patch(plt.Circle(goal, radius, color="tab:red", alpha=0.25))
         ax.plot(*goal, "x", color="tab:red")
-        for name, (arm, student, _) in figs["students"].items():
-            kinematics = arm.forward_kinematics(student.sample_poses(goal[None], seed=k)[0])
-            line = np.vstack([kinematics.joints, kinematics.tool_tip])
+        for name, drawn in figs["students"].items():
+            line = np.asarray(drawn["poses"][k])
             label = name.replace("_", " ") if k == 0 else None
             ax.plot(*line.T, "-o", ms=2, lw=1.2, color=colours[name], alpha=0.8, label=label)
     ax.add_patch(plt.Circle((0, 0), 0.2, fill=False, ls="--", color="0.5"))
@@ -230,10 +252,10 @@ def make_figure(figs: dict, summary: dict, out: Path) -> Path:
     ax = axes[1]
     ax.add_patch(plt.Circle((0, 0), 1000 * radius, fill=False, color="tab:red", lw=1.5))
     offsets = {"expert (final fingertip)": (figs["expert_fingertips"], "k")}
-    for name, (_, _, tips) in figs["students"].items():
-        offsets[name.replace("_", " ")] = (tips, colours[name])
+    for name, drawn in figs["students"].items():
+        offsets[name.replace("_", " ")] = (drawn["fingertips"], colours[name])
     for label, (tips, colour) in offsets.items():
-        d = 1000 * (tips - held)
+        d = 1000 * (np.asarray(tips) - held)
         ax.scatter(d[:, 0], d[:, 1], s=4, alpha=0.5, color=colour, label=label)
     ax.set_xlim(-60, 60)
     ax.set_ylim(-60, 60)
@@ -267,18 +289,23 @@ def main() -> None:
     add_seed_count(parser, default=1, help="how many seeds")
     add_preset(parser, PRESETS, default="default")
     parser.add_argument("--isv", choices=("final", "first"), default="final")
+    add_sweep_options(parser)
     args = parser.parse_args()
     torch.set_num_threads(1)
     preset = PRESETS[args.preset]
     args.out.mkdir(parents=True, exist_ok=True)
 
-    per_seed, figures = [], None
-    for seed in range(args.first_seed, args.first_seed + args.seeds):
-        result, figs = run_seed(
-            seed, preset, args.isv, lambda msg: print(msg, flush=True), args.out
+    runs = [
+        Run(
+            f"seed{seed}",
+            run_seed,
+            dict(seed=seed, preset=asdict(preset), isv=args.isv, out=str(args.out)),
         )
-        per_seed.append(result)
-        figures = figures or figs
+        for seed in range(args.first_seed, args.first_seed + args.seeds)
+    ]
+    finished = list(run_grid(runs, args.out, SweepOptions.from_args(args)).values())
+    figure = finished[0]["figure"]
+    per_seed = [{k: v for k, v in result.items() if k != "figure"} for result in finished]
     summary = summarize(per_seed)
     settings = {
         "preset": asdict(preset),
@@ -302,9 +329,9 @@ def main() -> None:
         settings, {**summary, "transfer_seconds": transfer_seconds}, per_seed, torch_threads=1
     )
     write_json(args.out / "results.json", payload)
-    figure = make_figure(figures, summary, args.out)
+    path = make_figure(figure, summary, args.out)
     print_model_table(summary, "success")
-    print(f"wrote {args.out / 'results.json'} and {figure}")
+    print(f"wrote {args.out / 'results.json'} and {path}")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -47,6 +47,14 @@ from benchmarks.harness import (
     study_payload,
     timed,
     write_json,
+)
+from benchmarks.sweep import (
+    InlineExecutor,
+    Run,
+    SweepOptions,
+    add_sweep_options,
+    in_one_cpu_task,
+    run_grid,
 )
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv, max_episode_steps
 from coachgan_envs.tennis.interception import ball_paths
@@ -111,16 +119,50 @@ PRESETS = {
 
 
 def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
-    """``model.fit(*args, **kwargs)`` in a worker process (the second core) after seeding torch
-    with ``torch_seed``; returns the fitted model, what ``fit`` returned and its seconds."""
+    """``model.fit(*args, **kwargs)`` after seeding torch with ``torch_seed``, in a worker
+    process (the second core) or in this one (a sweep's task has one core), the caller's torch
+    random state left as it was either way; returns the fitted model, what ``fit`` returned and
+    its seconds."""
     torch.set_num_threads(1)
-    torch.manual_seed(torch_seed)
-    result, seconds = timed(model.fit, *args, **kwargs)
+    with torch.random.fork_rng():
+        torch.manual_seed(torch_seed)
+        result, seconds = timed(model.fit, *args, **kwargs)
     return model, result, seconds
 
 
-def run_seed(
-    seed: int, preset: Preset, progress: bool, log, out: Path, worker: ProcessPoolExecutor
+def second_core() -> Executor:
+    """Where ``fit_in_worker`` runs: a worker process on the second core, or this process when
+    the run is a sweep's one-CPU task (:func:`benchmarks.sweep.in_one_cpu_task`)."""
+    if in_one_cpu_task():
+        return InlineExecutor()
+    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+
+
+def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:
+    """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
+    results, seconds and extras; with ``figures`` it also draws the figures of its models
+    (the study's first seed)."""
+    preset = Preset(**preset)
+    out = Path(out)
+    artifacts = out / f"seed{seed}"
+    artifacts.mkdir(parents=True, exist_ok=True)
+    with (artifacts / "log.txt").open("w") as log_file, second_core() as worker:
+
+        def log(msg: str) -> None:
+            print(msg, flush=True)
+            log_file.write(msg + "\n")
+            log_file.flush()
+
+        # Progress bars of tasks running side by side would garble each other
+        progress = progress and not in_one_cpu_task()
+        result, models = _run_seed(seed, preset, progress, log, artifacts, worker)
+    if figures:
+        make_seed_figures(models, out)
+    return result
+
+
+def _run_seed(
+    seed: int, preset: Preset, progress: bool, log, artifacts: Path, worker: Executor
 ) -> tuple[dict, dict]:
     """One seed of the study; the fits that do not wait on each other share the two cores: the
     learned kinematics (in ``worker``) with the expert, the rebound teacher with the teacher."""
@@ -162,7 +204,6 @@ def run_seed(
         )
         data = dataset.intercepted_only()
         extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
-        artifacts = out / f"seed{seed}"
         expert.save(artifacts / "expert_ppo.zip")
         expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
         dataset.save(artifacts / "isv_dataset.npz")
@@ -305,7 +346,8 @@ def _mark_expert(ax, bat: np.ndarray, **style) -> None:
         ax.text(0.02, 0.95, "expert missed this ball", transform=ax.transAxes, va="top")
 
 
-def make_figures(figs: dict, summary: dict, out: Path) -> None:
+def make_seed_figures(figs: dict, out: Path) -> None:
+    """Figures 6-8 of the paper from one seed's teacher, expert and students."""
     plt = pyplot()
     teacher, held = figs["teacher"], figs["held"]
     h = teacher.history
@@ -371,6 +413,10 @@ def make_figures(figs: dict, summary: dict, out: Path) -> None:
     fig.tight_layout()
     save_figure(fig, out / "fig8_solutions.png", dpi=120)
 
+
+def make_summary_figure(summary: dict, out: Path) -> None:
+    """Figure 11 of the paper: every model's interception and training time over the seeds."""
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
     mean_bars(a1, summary, "interception", color="tab:blue")
     a1.set_ylabel("interception (500 launches)")
@@ -394,6 +440,7 @@ def main() -> None:
         "--baselines", action="store_true", help="also run the baselines (the full preset does)"
     )
     parser.add_argument("--no-progress", action="store_true")
+    add_sweep_options(parser)
     args = parser.parse_args()
     start = time.perf_counter()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
@@ -405,26 +452,23 @@ def main() -> None:
         baselines=preset.baselines or args.baselines,
     )
     args.out.mkdir(parents=True, exist_ok=True)
-    log_file = (args.out / "log.txt").open("w")
-
-    def log(msg: str) -> None:
-        print(msg, flush=True)
-        log_file.write(msg + "\n")
-        log_file.flush()
-
-    per_seed, figures = [], None
-    # One worker process: the second of the two cores this study is sized for
-    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as worker:
-        for seed in range(args.first_seed, args.first_seed + preset.seeds):
-            result, figs = run_seed(seed, preset, not args.no_progress, log, args.out, worker)
-            per_seed.append(result)
-            figures = figures or figs
+    seeds = range(args.first_seed, args.first_seed + preset.seeds)
+    runs = [
+        Run(
+            f"seed{seed}",
+            run_seed,
+            dict(seed=seed, preset=asdict(preset), out=str(args.out), figures=seed == seeds[0]),
+            untracked=dict(progress=not args.no_progress),
+        )
+        for seed in seeds
+    ]
+    per_seed = list(run_grid(runs, args.out, SweepOptions.from_args(args)).values())
     clock = StageClock()
     with clock("results and figures"):
         summary = aggregate(per_seed, metrics=("interception",), details=True)
         payload = study_payload({"preset": asdict(preset)}, summary, per_seed, torch_threads=1)
         write_json(args.out / "results.json", payload)
-        make_figures(figures, summary, args.out)
+        make_summary_figure(summary, args.out)
     print_model_table(summary, "interception")
     stages = [result["extra"]["stage_seconds"] for result in per_seed] + [clock.seconds]
     print_stage_times(stages, time.perf_counter() - start)

@@ -31,12 +31,14 @@ wall-clock (a partly run episode is then not counted). Writes ``DIR/results.json
 ``{algo: {"arms", "episodes_run", "solved_episode" (null if not), "episode_scores",
 "moving_average", "episode_seconds", "seconds", "seconds_per_episode", "steps_run",
 "seconds_per_step", "stopped_by": "solved"|"max_episodes"|"max_minutes"}, "paper": {...},
-"command": [...], "settings": {...}}``, rewritten after each algorithm (``seconds_per_step``:
-wall-clock per vectorised step once learning has started, so 1000 times it is an episode's cost
-after the warm-up; ``steps_run`` counts vectorised steps, a partly run last episode included),
-and ``DIR/scores.png`` (each episode's score, its 100-episode moving average and the line at
-30), and prints a line per episode. MuJoCo writes its warnings to ``MUJOCO_LOG.TXT`` in the
-working directory.
+"command": [...], "settings": {...}}`` (``seconds_per_step``: wall-clock per vectorised step
+once learning has started, so 1000 times it is an episode's cost after the warm-up;
+``steps_run`` counts vectorised steps, a partly run last episode included), and
+``DIR/scores.png`` (each episode's score, its 100-episode moving average and the line at 30),
+and prints a line per episode. The algorithms are runs of a sweep (:mod:`benchmarks.sweep`:
+side by side as Ray tasks, or ``--serial``), each kept in ``DIR/runs/<algo>.json`` as it
+finishes, so the same command again runs only the missing ones. MuJoCo writes its warnings to
+``MUJOCO_LOG.TXT`` in the working directory.
 
 Timing:      python -m benchmarks.mbddpg_unity_reacher --arms 20 --max-minutes 2 \
                  --algos ModelBasedDDPG --out /tmp/unity_timing
@@ -75,6 +77,7 @@ from benchmarks.mbddpg_setup import (
     algorithm_kwargs,
     mbddpg_settings,
 )
+from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 from coachgan_envs.reacher.unity import SOLVED_SCORE, SOLVED_WINDOW, UnityScoreTracker
 
 ENV_ID = "UnityReacher-v0"
@@ -225,6 +228,7 @@ def main() -> None:
     )
     add_kwargs_option(parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings")
     add_out(parser)
+    add_sweep_options(parser)
     args = parser.parse_args()
     if args.arms < 1 or args.max_episodes < 1 or args.episode_steps < 1:
         parser.error("--arms, --max-episodes and --episode-steps must be >= 1")
@@ -233,18 +237,24 @@ def main() -> None:
     common = {**unity_settings(args.arms), **args.common_kwargs}
     mbddpg_kwargs = mbddpg_settings(REACHER_MBDDPG, args.mbddpg_kwargs)
     settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
-    results: dict[str, dict[str, Any]] = {}
-    for algo in args.algos:
-        results[algo] = run(
+    runs = [
+        Run(
             algo,
-            args.arms,
-            args.seed,
-            args.max_episodes,
-            args.max_minutes,
-            settings[algo],
-            args.episode_steps,
+            run,
+            dict(
+                algo=algo,
+                arms=args.arms,
+                seed=args.seed,
+                max_episodes=args.max_episodes,
+                max_minutes=args.max_minutes,
+                kwargs=settings[algo],
+                episode_steps=args.episode_steps,
+            ),
         )
-        res = results[algo]
+        for algo in args.algos
+    ]
+    results = run_grid(runs, args.out, SweepOptions.from_args(args))
+    for algo, res in results.items():
         print(
             f"{algo}: {res['episodes_run']} episodes in {res['seconds']:.0f} s "
             f"({res['seconds_per_episode']} s/episode), solved at {res['solved_episode']}, "
@@ -252,21 +262,21 @@ def main() -> None:
             f"episodes with 20 arms, {PAPER['episodes_to_solve_1_arm']} with 1)",
             flush=True,
         )
-        out = {
-            **results,
-            "paper": PAPER,
-            "command": command_line(),
-            "settings": {
-                "env_id": ENV_ID,
-                "episode_steps": args.episode_steps,
-                "seed": args.seed,
-                "action_noise_std": ACTION_NOISE_STD,
-                "torch_threads": th.get_num_threads(),
-                "algorithms": {a: settings[a] for a in results},
-            },
-        }
-        write_json(args.out / "results.json", out)
-        plot(results, args.out / "scores.png")
+    out = {
+        **results,
+        "paper": PAPER,
+        "command": command_line(),
+        "settings": {
+            "env_id": ENV_ID,
+            "episode_steps": args.episode_steps,
+            "seed": args.seed,
+            "action_noise_std": ACTION_NOISE_STD,
+            "torch_threads": th.get_num_threads(),
+            "algorithms": settings,
+        },
+    }
+    write_json(args.out / "results.json", out)
+    plot(results, args.out / "scores.png")
     print(f"wrote {args.out}/results.json and scores.png")
 
 

@@ -15,6 +15,11 @@ Writes ``DIR/results.json`` shaped ``{env_id: {algorithm: {"steps_to_threshold":
 never], "seconds_per_step": [per seed]}}}``, ``DIR/curves.json`` (the evaluations) and
 ``DIR/learning_curves.png``, and prints a table with the ratios to DDPG.
 
+The (env, seed, algorithm) runs are a grid (:mod:`benchmarks.sweep`): as Ray tasks on this
+machine's cores where Ray is installed, one after another with ``--serial``, on a cluster with
+``--ray-address``; with ``--out`` each finished run is kept in ``DIR/runs/`` and the same command
+again runs only the missing ones. The results do not depend on how the grid ran.
+
 Smoke run:   python -m benchmarks.mbddpg_vs_ddpg --envs Pendulum-v1 --seeds 0 --steps 3000
 Benchmark:   python -m benchmarks.mbddpg_vs_ddpg --envs Pendulum-v1 Reacher-v5 \
                  PlanarReacher-v0-3links --seeds 0 1 2 --out benchmarks/results/mbddpg_vs_ddpg
@@ -31,7 +36,11 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.callbacks import (
+    CallbackList,
+    EvalCallback,
+    StopTrainingOnRewardThreshold,
+)
 
 from benchmarks.callbacks import LearningTimer
 from benchmarks.figures import pyplot, save_figure
@@ -43,33 +52,26 @@ from benchmarks.harness import (
     write_json,
 )
 from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, make_env, make_model, mbddpg_settings
+from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 
 
-class EvalRecorder(LearningTimer):
-    """Deterministic evaluation every ``eval_freq`` env steps; times training without it."""
+class TimedEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback``, keeping its ``curve`` (``[env steps, mean return]`` per
+    evaluation) without a log file, and leaving its seconds out of ``timer``'s."""
 
-    def __init__(
-        self, eval_env: Any, eval_freq: int, n_episodes: int, threshold: float, stop: bool
-    ):
-        super().__init__()
-        self.eval_env = eval_env
-        self.eval_freq = eval_freq
-        self.n_episodes = n_episodes
-        self.threshold = threshold
-        self.stop = stop
-        self.curve: list[tuple[int, float]] = []
+    def __init__(self, timer: LearningTimer, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.timer = timer
+        self.curve: list[list] = []
 
-    def _on_timed_step(self) -> bool:
-        if self.num_timesteps % self.eval_freq != 0:
-            return True
+    def _on_step(self) -> bool:
         start = time.perf_counter()
-        mean_return, _ = evaluate_policy(
-            self.model, self.eval_env, n_eval_episodes=self.n_episodes, deterministic=True
-        )
-        if self.learning_start is not None:
-            self.excluded_seconds += time.perf_counter() - start
-        self.curve.append((self.num_timesteps, float(mean_return)))
-        return not (self.stop and mean_return >= self.threshold)
+        go_on = super()._on_step()
+        if self.n_calls % self.eval_freq == 0:
+            self.curve.append([self.num_timesteps, self.last_mean_reward])
+            if self.timer.learning_start is not None:
+                self.timer.excluded_seconds += time.perf_counter() - start
+        return go_on
 
 
 def run(
@@ -83,17 +85,27 @@ def run(
     common_kwargs: dict[str, Any],
     mbddpg_kwargs: dict[str, Any],
 ) -> dict[str, Any]:
+    """One (env, algorithm, seed) run of the grid: its steps to the threshold, seconds per
+    step and evaluation curve ``[[env steps, mean return], ...]``."""
     threshold = ENVS[env_id].threshold
     model = make_model(env_id, algo, seed, common_kwargs, mbddpg_kwargs)
-    recorder = EvalRecorder(
-        make_env(env_id, seed + 10_000), eval_freq, eval_episodes, threshold, stop
+    timer = LearningTimer()
+    evaluation = TimedEvalCallback(
+        timer,
+        make_env(env_id, seed + 10_000),
+        n_eval_episodes=eval_episodes,
+        eval_freq=eval_freq,
+        deterministic=True,
+        verbose=0,
+        # A new best that reaches the threshold ends the run: the first evaluation reaching it
+        callback_on_new_best=StopTrainingOnRewardThreshold(threshold) if stop else None,
     )
-    model.learn(steps, callback=recorder)
-    reached = [s for s, ret in recorder.curve if ret >= threshold]
+    model.learn(steps, callback=CallbackList([timer, evaluation]))
+    reached = [t for t, ret in evaluation.curve if ret >= threshold]
     return {
         "steps_to_threshold": reached[0] if reached else None,
-        "seconds_per_step": recorder.seconds_per_step(),
-        "curve": recorder.curve,
+        "seconds_per_step": timer.seconds_per_step(),
+        "curve": evaluation.curve,
     }
 
 
@@ -164,49 +176,55 @@ def main() -> None:
     add_kwargs_option(
         parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings on every env"
     )
-    # Optional: without it the run only prints
-    parser.add_argument("--out", type=Path, help="directory for results.json and the plots")
+    # Optional: without it the run only prints (and keeps no finished runs)
+    parser.add_argument(
+        "--out", type=Path, help="directory for results.json, the plots and the finished runs"
+    )
+    add_sweep_options(parser)
     args = parser.parse_args()
 
     th.set_num_threads(1)
     mbddpg_kwargs = {
         env_id: mbddpg_settings(ENVS[env_id].mbddpg, args.mbddpg_kwargs) for env_id in args.envs
     }
-    results: dict[str, dict[str, dict[str, list]]] = {}
-    curves: dict[str, dict[str, list]] = {}
-    for env_id in args.envs:
-        steps = args.steps or ENVS[env_id].steps
-        results[env_id] = {
-            a: {"steps_to_threshold": [], "seconds_per_step": []} for a in args.algos
-        }
-        curves[env_id] = {a: [] for a in args.algos}
-        # Seeds outside, algorithms inside: a run cut short still has every algorithm on the
-        # seeds it finished, and the files below are rewritten after every run.
-        for seed in args.seeds:
-            for algo in args.algos:
-                out = run(
-                    env_id,
-                    algo,
-                    seed,
-                    steps,
-                    args.eval_freq,
-                    args.eval_episodes,
-                    args.stop_at_threshold,
-                    args.common_kwargs,
-                    args.mbddpg_kwargs,
-                )
-                print(
-                    f"{env_id} {algo} seed {seed}: threshold at {out['steps_to_threshold']}, "
-                    f"{out['seconds_per_step']} s/step, curve {out['curve']}",
-                    flush=True,
-                )
-                for key in ("steps_to_threshold", "seconds_per_step"):
-                    results[env_id][algo][key].append(out[key])
-                curves[env_id][algo].append(out["curve"])
-                if args.out:
-                    write_outputs(args.out, results, curves, args.common_kwargs, mbddpg_kwargs)
+    runs = [
+        Run(
+            f"{env_id}/{algo}/seed{seed}",
+            run,
+            dict(
+                env_id=env_id,
+                algo=algo,
+                seed=seed,
+                steps=args.steps or ENVS[env_id].steps,
+                eval_freq=args.eval_freq,
+                eval_episodes=args.eval_episodes,
+                stop=args.stop_at_threshold,
+                common_kwargs=args.common_kwargs,
+                mbddpg_kwargs=args.mbddpg_kwargs,
+            ),
+        )
+        for env_id in args.envs
+        for seed in args.seeds
+        for algo in args.algos
+    ]
+    finished = run_grid(runs, args.out, SweepOptions.from_args(args))
+    results = {
+        env_id: {a: {"steps_to_threshold": [], "seconds_per_step": []} for a in args.algos}
+        for env_id in args.envs
+    }
+    curves = {env_id: {a: [] for a in args.algos} for env_id in args.envs}
+    for one in runs:  # the grid's order, however the runs ran
+        out, env_id, algo = finished[one.name], one.kwargs["env_id"], one.kwargs["algo"]
+        print(
+            f"{one.name}: threshold at {out['steps_to_threshold']}, {out['seconds_per_step']} "
+            f"s/step, curve {out['curve']}"
+        )
+        for key in ("steps_to_threshold", "seconds_per_step"):
+            results[env_id][algo][key].append(out[key])
+        curves[env_id][algo].append(out["curve"])
     summarize(results)
     if args.out:
+        write_outputs(args.out, results, curves, args.common_kwargs, mbddpg_kwargs)
         print(f"wrote {args.out}/results.json, curves.json, learning_curves.png")
 
 
