@@ -34,7 +34,7 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
-from coachgan_sb3.nn import frozen, wgan_critic_step
+from coachgan_sb3.nn import wgan_critic_step
 from coachgan_sb3.serialization import CheckedLoad
 
 if TYPE_CHECKING:
@@ -412,7 +412,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         assert self._obs_rms is not None and self._delta_rms is not None
         self.normalizer.set_statistics(self._obs_rms, self._delta_rms)
 
-        losses: dict[str, list[float]] = defaultdict(list)
+        # Detached tensors, read once at the end of the call rather than one .item() per loss
+        losses: dict[str, list[torch.Tensor]] = defaultdict(list)
         # The models first fit the transitions collected during learning_starts
         while self._n_model_updates < self.model_warmup_steps:
             replay_data = self._sample(batch_size)
@@ -420,6 +421,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             if self.demo_discriminator is not None:
                 self._train_demo_discriminator(replay_data, losses)
 
+        actor_params = list(self.actor.parameters())
         for _ in range(gradient_steps):
             self._n_updates += 1
             replay_data = self._sample(batch_size)
@@ -435,100 +437,139 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 rewards = self.training_rewards(
                     replay_data.observations, replay_data.next_observations, replay_data.rewards
                 )
-                next_values = self.critic_target(replay_data.next_observations)
+                if self.policy_correction:
+                    # V_target of the real next states and of the model's, in one forward pass
+                    correction, next_values = self._policy_correction(
+                        replay_data.observations,
+                        actions.detach(),
+                        replay_data.actions,
+                        replay_data.next_observations,
+                    )
+                else:
+                    next_values = self.critic_target(replay_data.next_observations)
                 target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
                 if self.policy_correction:
-                    correction = self.policy_correction_term(
-                        replay_data.observations, actions.detach(), replay_data.actions
-                    )
                     target_values = target_values + correction
-                    losses["policy_correction"].append(correction.abs().mean().item())
+                    losses["policy_correction"].append(correction.abs().mean())
             critic_loss = F.mse_loss(self.critic(replay_data.observations), target_values)
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
 
-            # The actor's gradient flows through V, G and r (and L) without changing them
-            with frozen(self.critic, self.dynamics, self.reward_model, self.demo_discriminator):
-                actor_loss = -self.model_return(replay_data.observations, actions).mean()
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                self.actor.optimizer.step()
+            # The actor's gradient flows through V, G and r (and L) without changing them: the
+            # backward pass goes to the actor's parameters only (no requires_grad toggling)
+            actor_loss = -self.model_return(replay_data.observations, actions).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward(inputs=actor_params)
+            self.actor.optimizer.step()
 
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-            losses["critic_loss"].append(critic_loss.item())
-            losses["actor_loss"].append(actor_loss.item())
-            losses["reward"].append(rewards.mean().item())
+            losses["critic_loss"].append(critic_loss.detach())
+            losses["actor_loss"].append(actor_loss.detach())
+            losses["reward"].append(rewards.mean())
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/n_model_updates", self._n_model_updates, exclude="tensorboard")
         for key, values in losses.items():
-            self.logger.record(f"train/{key}", np.mean(values))
+            self.logger.record(f"train/{key}", torch.stack(values).mean().item())
 
     def _train_model(
-        self, replay_data: ReplayBufferSamples, losses: dict[str, list[float]]
+        self, replay_data: ReplayBufferSamples, losses: dict[str, list[torch.Tensor]]
     ) -> None:
         """One update of r, D_m (``transition_critic_steps`` of them) and G on ``replay_data``."""
         self._n_model_updates += 1
         obs, actions = replay_data.observations, replay_data.actions
         inputs = self.dynamics.inputs(obs, actions)
         target = self.normalizer.delta(replay_data.next_observations - obs)
-
-        if self._uses_reward_model:
-            reward_loss = F.mse_loss(self.reward_model(inputs), replay_data.rewards)
-            self.reward_model.optimizer.zero_grad()
-            reward_loss.backward()
-            self.reward_model.optimizer.step()
-            losses["reward_model_loss"].append(reward_loss.item())
+        # One forward of G: detached, its prediction is D_m's fake sample (G does not change
+        # before its own step below)
+        predicted = self.dynamics.net(inputs)
 
         critic = self.transition_critic
         if critic is not None:
-            with torch.no_grad():
-                fake = torch.cat([inputs, self.dynamics(obs, actions)], dim=1)
+            fake = torch.cat([inputs, predicted.detach()], dim=1)
             real = torch.cat([inputs, target], dim=1)
             for _ in range(self.transition_critic_steps):
                 critic_loss, wasserstein, _ = wgan_critic_step(
                     critic, critic.optimizer, real, fake, self.gradient_penalty_weight
                 )
-            losses["transition_critic_loss"].append(critic_loss.item())
-            losses["transition_wasserstein"].append(wasserstein.item())
+            losses["transition_critic_loss"].append(critic_loss)
+            losses["transition_wasserstein"].append(wasserstein)
 
-        predicted = self.dynamics(obs, actions)
         dynamics_loss = F.mse_loss(predicted, target)
-        with frozen(critic):
-            loss = dynamics_loss
-            if critic is not None:
-                adversarial_loss = -critic(torch.cat([inputs, predicted], dim=1)).mean()
-                loss = loss + self.adversarial_weight * adversarial_loss
-                losses["dynamics_adversarial_loss"].append(adversarial_loss.item())
-            self.dynamics.optimizer.zero_grad()
-            loss.backward()
-            self.dynamics.optimizer.step()
-        losses["dynamics_loss"].append(dynamics_loss.item())
+        loss = dynamics_loss
+        if critic is not None:
+            adversarial_loss = -critic(torch.cat([inputs, predicted], dim=1)).mean()
+            loss = loss + self.adversarial_weight * adversarial_loss
+            losses["dynamics_adversarial_loss"].append(adversarial_loss.detach())
+        losses["dynamics_loss"].append(dynamics_loss.detach())
+        trained = [self.dynamics]
+        if self._uses_reward_model:
+            # r's parameters are not G's: the sum's backward pass gives each its own gradient
+            reward_loss = F.mse_loss(self.reward_model(inputs), replay_data.rewards)
+            loss = loss + reward_loss
+            trained.append(self.reward_model)
+            losses["reward_model_loss"].append(reward_loss.detach())
+        for net in trained:
+            net.optimizer.zero_grad()
+        # To G's and r's parameters only: D_m is not trained by G's loss
+        loss.backward(inputs=[p for net in trained for p in net.parameters()])
+        for net in trained:
+            net.optimizer.step()
 
     def policy_correction_term(
         self, obs: torch.Tensor, own_actions: torch.Tensor, replayed_actions: torch.Tensor
     ) -> torch.Tensor:
         """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
         what the actor's action (``own_actions``) would have gained over the replayed one."""
+        return self._policy_correction(obs, own_actions, replayed_actions)[0]
+
+    def _policy_correction(
+        self,
+        obs: torch.Tensor,
+        own_actions: torch.Tensor,
+        replayed_actions: torch.Tensor,
+        next_obs: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """:meth:`policy_correction_term`, and V_target(``next_obs``) (the real next states)
+        from the same forward pass of V_target, ``None`` without ``next_obs``."""
         # One batch of both actions: half the calls of the networks
-        both = self.model_return(
-            obs.repeat(2, 1), torch.cat([own_actions, replayed_actions]), self.critic_target
+        both, next_values = self._model_return(
+            obs.repeat(2, 1),
+            torch.cat([own_actions, replayed_actions]),
+            self.critic_target,
+            next_obs,
         )
         own, replayed = both.chunk(2)
-        return own - replayed
+        return own - replayed, next_values
 
     def model_return(
         self, obs: torch.Tensor, actions: torch.Tensor, critic: ValueCritic | None = None
     ) -> torch.Tensor:
         """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``
         (``critic``: the V to use, the trained one by default)."""
-        critic = self.critic if critic is None else critic
-        next_obs = self.dynamics.predict_next_obs(obs, actions)
+        return self._model_return(obs, actions, self.critic if critic is None else critic)[0]
+
+    def _model_return(
+        self,
+        obs: torch.Tensor,
+        actions: torch.Tensor,
+        critic: ValueCritic,
+        real_next_obs: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """:meth:`model_return`, and ``critic(real_next_obs)`` from the same forward pass of the
+        critic (``None`` without ``real_next_obs``)."""
+        # G and r read the same (normalised s, a): built once
+        inputs = self.dynamics.inputs(obs, actions)
+        next_obs = obs + self.normalizer.delta.inverse(self.dynamics.net(inputs))
         rewards = self._demo_rewards(obs, next_obs) if self.demo_discriminator is not None else 0
         if self._uses_reward_model:
-            rewards = rewards + self.reward_model(self.dynamics.inputs(obs, actions))
-        return rewards + self.gamma * critic(next_obs)
+            rewards = rewards + self.reward_model(inputs)
+        if real_next_obs is None:
+            return rewards + self.gamma * critic(next_obs), None
+        n_real = len(real_next_obs)
+        values = critic(torch.cat([real_next_obs, next_obs]))
+        return rewards + self.gamma * values[n_real:], values[:n_real]
 
     def training_rewards(
         self, obs: torch.Tensor, next_obs: torch.Tensor, env_rewards: torch.Tensor
@@ -542,13 +583,13 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     def _demo_rewards(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         assert self.demo_discriminator is not None
-        normalize = self.normalizer.obs
-        return self.demo_discriminator(normalize(next_obs)) - self.demo_discriminator(
-            normalize(obs)
-        )
+        # L(s') and L(s) in one forward pass
+        scores = self.demo_discriminator(self.normalizer.obs(torch.cat([next_obs, obs])))
+        after, before = scores.chunk(2)
+        return after - before
 
     def _train_demo_discriminator(
-        self, replay_data: ReplayBufferSamples, losses: dict[str, list[float]]
+        self, replay_data: ReplayBufferSamples, losses: dict[str, list[torch.Tensor]]
     ) -> None:
         """One WGAN-GP update of L(s): expert states (real) against ``replay_data``'s next
         states (fake)."""
@@ -560,8 +601,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         loss, wasserstein, _ = wgan_critic_step(
             disc, disc.optimizer, expert, agent, self.gradient_penalty_weight
         )
-        losses["demo_discriminator_loss"].append(loss.item())
-        losses["demo_wasserstein"].append(wasserstein.item())
+        losses["demo_discriminator_loss"].append(loss)
+        losses["demo_wasserstein"].append(wasserstein)
 
     def _sample(self, batch_size: int) -> ReplayBufferSamples:
         data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
