@@ -40,6 +40,25 @@ from coachgan_sb3.nn import Standardizer
 # WGAN-GP critics are usually trained with a low first-moment decay (Gulrajani et al. 2017).
 CRITIC_ADAM_BETAS = (0.5, 0.9)
 
+#: Keyword arguments of Adam that choose its implementation: given one, the caller's choice holds.
+_ADAM_IMPLEMENTATION_KWARGS = frozenset({"fused", "foreach", "differentiable"})
+
+
+def fused_adam_kwargs(
+    optimizer_class: type[torch.optim.Optimizer], optimizer_kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """``optimizer_kwargs``, plus ``fused=True`` for Adam unless they choose its implementation.
+
+    Fused Adam updates each tensor in one pass, where the default makes about ten (on one CPU
+    thread it halves the step of a [400, 300] network); its results differ from the default's
+    in the last bits of float32 only.
+    """
+    if optimizer_class is torch.optim.Adam and not _ADAM_IMPLEMENTATION_KWARGS & set(
+        optimizer_kwargs
+    ):
+        return {**optimizer_kwargs, "fused": True}
+    return optimizer_kwargs
+
 
 class ReplayNormalizer(nn.Module):
     """The replay buffer's running statistics, as buffers saved with the weights.
@@ -216,6 +235,8 @@ class ModelBasedDDPGPolicy(BasePolicy):
         optimizer_class: the optimizer to use, ``torch.optim.Adam`` by default.
         optimizer_kwargs: additional keyword arguments, excluding the learning rate, to pass to
             the actor, critic, G and r optimizers (D_m and L use Adam with betas (0.5, 0.9)).
+            Adam is fused (``fused=True``, :func:`fused_adam_kwargs`) unless they set
+            ``fused``, ``foreach`` or ``differentiable``; D_m's and L's always are.
 
     Raises:
         ValueError: for a ``net_arch`` dict with keys other than ``"pi"`` and ``"vf"``, or a
@@ -326,20 +347,20 @@ class ModelBasedDDPGPolicy(BasePolicy):
         )
 
         lr = lr_schedule(1)  # type: ignore[call-arg]
-        self.actor.optimizer = self.optimizer_class(
-            self.actor.parameters(), lr=lr, **self.optimizer_kwargs
-        )
-        self.critic.optimizer = self.optimizer_class(
-            self.critic.parameters(), lr=lr, **self.optimizer_kwargs
-        )
+        kwargs = fused_adam_kwargs(self.optimizer_class, self.optimizer_kwargs)
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr, **kwargs)
+        self.critic.optimizer = self.optimizer_class(self.critic.parameters(), lr=lr, **kwargs)
         for net in (self.dynamics, self.reward_model):
             net.optimizer = self.optimizer_class(  # type: ignore[assignment]
-                net.parameters(), lr=self.model_learning_rate, **self.optimizer_kwargs
+                net.parameters(), lr=self.model_learning_rate, **kwargs
             )
         for net in (self.transition_critic, self.demo_discriminator):
             if net is not None:
                 net.optimizer = torch.optim.Adam(  # type: ignore[assignment]
-                    net.parameters(), lr=self.model_learning_rate, betas=CRITIC_ADAM_BETAS
+                    net.parameters(),
+                    lr=self.model_learning_rate,
+                    betas=CRITIC_ADAM_BETAS,
+                    fused=True,
                 )
 
     def load_state_dict(
