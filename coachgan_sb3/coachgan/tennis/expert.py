@@ -5,9 +5,11 @@ names a pose for each ball, so its bat position at contact is a clean function o
 condition and the teacher learns exactly what a student can output. Velocity control (the
 paper's MDP) leaves the bat moving at contact and PPO needs several times longer on it here.
 
-The recipe (measured in ``benchmarks/RESULTS.md``): 8 envs, observations normalised by
-``VecNormalize``, an initial action noise of ``exp(-1)``, a learning rate decaying linearly to
-0, and a ``contact_bonus`` of 2 on top of the paper's eq. 6 reward; the bonus pays for the
+The recipe (``coachgan_sb3/hyperparams/ppo.yml``, rl-zoo3's format, so that ``python -m
+coachgan_sb3.zoo train --algo ppo --env Tennis2D-v0`` trains the same expert; measured in
+``benchmarks/RESULTS.md``): 8 envs, observations normalised by ``VecNormalize``, an initial
+action noise of ``exp(-1)``, a learning rate decaying linearly to 0, and a ``contact_bonus`` of
+2 on top of the paper's eq. 6 reward; the bonus pays for the
 interception itself, which is the skill CoachGAN transfers. PPO's interception rate wanders by a
 few points between updates even late in training, so :func:`train_expert` keeps the weights
 that intercepted most of a set of validation launches (:class:`KeepBestInterception`), and
@@ -27,27 +29,20 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from coachgan_envs.checks import check_int
 from coachgan_envs.tennis.court import LaunchRanges
 from coachgan_envs.tennis.env import Tennis2DEnv
 from coachgan_envs.wrappers import ISVRecorder
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.tennis.evaluation import play_policy
+from coachgan_sb3.hyperparams import model_kwargs, recipe
 
-EXPERT_ENV_KWARGS = {"control": "pose", "contact_bonus": 2.0}
-
-
-def _linear_learning_rate(progress_remaining: float) -> float:
-    """3e-4 decaying to 0: PPO's late updates otherwise undo some of what it learned."""
-    return 3e-4 * progress_remaining
-
-
-PPO_KWARGS: dict[str, Any] = {
-    "n_steps": 256,
-    "batch_size": 256,
-    "learning_rate": _linear_learning_rate,
-    "gamma": 0.99,
-    "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0},
-}
+RECIPE = recipe("ppo", "Tennis2D-v0")
+#: The expert's Tennis2D arguments but its arm's joints (``train_expert``'s ``n_joints``).
+EXPERT_ENV_KWARGS = {k: v for k, v in RECIPE["env_kwargs"].items() if k != "n_joints"}
+#: PPO's arguments; the learning rate decays linearly to 0 (PPO's late updates otherwise undo
+#: some of what it learned).
+PPO_KWARGS: dict[str, Any] = model_kwargs(RECIPE)
 
 
 def make_tennis_vec_env(
@@ -78,10 +73,10 @@ VALIDATION_SEED = 2_024
 
 
 def train_expert(
-    total_timesteps: int = 800_000,
-    n_envs: int = 8,
+    total_timesteps: int = RECIPE["n_timesteps"],
+    n_envs: int = RECIPE["n_envs"],
     seed: int = 0,
-    n_joints: int = 4,
+    n_joints: int = RECIPE["env_kwargs"]["n_joints"],
     callback: BaseCallback | list[BaseCallback] | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
@@ -104,7 +99,7 @@ def train_expert(
     """
     env_kwargs = env_kwargs or {}
     venv = VecNormalize(
-        make_tennis_vec_env(n_envs, seed, n_joints, **env_kwargs), norm_reward=False
+        make_tennis_vec_env(n_envs, seed, n_joints, **env_kwargs), **RECIPE["normalize"]
     )
     model = PPO("MlpPolicy", venv, seed=seed, verbose=verbose, **{**PPO_KWARGS, **ppo_kwargs})
     if callback is None:
@@ -114,12 +109,8 @@ def train_expert(
     else:
         callbacks = [callback]
     if validation_launches:
-        launches = LaunchRanges().sample(
-            np.random.default_rng(VALIDATION_SEED), validation_launches
-        )
-        env = Tennis2DEnv(n_joints=n_joints, control=EXPERT_ENV_KWARGS["control"], **env_kwargs)
         callbacks.append(
-            KeepBestInterception(env, launches, eval_freq, target_interception, verbose=verbose)
+            TennisValidation(validation_launches, eval_freq, target_interception, verbose)
         )
     return model.learn(total_timesteps, callback=callbacks, progress_bar=progress_bar)
 
@@ -188,3 +179,35 @@ class KeepBestInterception(BaseCallback):
         if obs_rms is not None:
             self.model.get_env().obs_rms = obs_rms
         self.logger.record("eval/best_validation_interception", self.best_interception)
+
+
+class TennisValidation(KeepBestInterception):
+    """:class:`KeepBestInterception` on ``validation_launches`` launches drawn with
+    :data:`VALIDATION_SEED`, its env made like the training env (its registered arguments): the
+    recipe file's ``callback`` (rl-zoo3 makes it by name), and :func:`train_expert`'s.
+
+    Args:
+        validation_launches: launches of each evaluation, >= 1.
+        eval_freq: env steps (summed over the vectorised envs) between evaluations.
+        target: the interception that ends training, in ``(0, 1]``; ``None``: never.
+        verbose: 1 prints every evaluation.
+    """
+
+    def __init__(
+        self,
+        validation_launches: int = 200,
+        eval_freq: int = 50_000,
+        target: float | None = 0.98,
+        verbose: int = 0,
+    ) -> None:
+        check_int("validation_launches", validation_launches, minimum=1)
+        launches = LaunchRanges().sample(
+            np.random.default_rng(VALIDATION_SEED), validation_launches
+        )
+        super().__init__(None, launches, eval_freq, target, verbose)
+
+    def _init_callback(self) -> None:
+        # The training env's own arguments (arm, control), without its render mode
+        spec = self.training_env.get_attr("spec", indices=[0])[0]
+        kwargs = {k: v for k, v in spec.kwargs.items() if k != "render_mode"}
+        self.env = Tennis2DEnv(**kwargs)
