@@ -431,19 +431,24 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             if self.demo_discriminator is not None and self._n_updates % self.demo_train_freq == 0:
                 self._train_demo_discriminator(replay_data, losses)
             # The critic's update leaves the actor as it is: one forward serves both updates
-            actions = self.actor(replay_data.observations)
+            obs = replay_data.observations
+            actions = self.actor(obs)
+            # The model's step from (s, pi(s)), with its graph for the actor's loss; detached, it
+            # also prices the policy correction (G, r and L do not change in between)
+            own_next_obs, own_rewards = self._model_step(obs, actions)
 
             with torch.no_grad():
                 rewards = self.training_rewards(
-                    replay_data.observations, replay_data.next_observations, replay_data.rewards
+                    obs, replay_data.next_observations, replay_data.rewards
                 )
                 if self.policy_correction:
-                    # V_target of the real next states and of the model's, in one forward pass
-                    correction, next_values = self._policy_correction(
-                        replay_data.observations,
-                        actions.detach(),
-                        replay_data.actions,
-                        replay_data.next_observations,
+                    replayed_next_obs, replayed_rewards = self._model_step(obs, replay_data.actions)
+                    # V_target of the real next states and of the model's two, in one forward pass
+                    next_values, own_values, replayed_values = self.critic_target(
+                        torch.cat([replay_data.next_observations, own_next_obs, replayed_next_obs])
+                    ).chunk(3)
+                    correction = (own_rewards + self.gamma * own_values) - (
+                        replayed_rewards + self.gamma * replayed_values
                     )
                 else:
                     next_values = self.critic_target(replay_data.next_observations)
@@ -451,14 +456,14 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 if self.policy_correction:
                     target_values = target_values + correction
                     losses["policy_correction"].append(correction.abs().mean())
-            critic_loss = F.mse_loss(self.critic(replay_data.observations), target_values)
+            critic_loss = F.mse_loss(self.critic(obs), target_values)
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
 
             # The actor's gradient flows through V, G and r (and L) without changing them: the
             # backward pass goes to the actor's parameters only (no requires_grad toggling)
-            actor_loss = -self.model_return(replay_data.observations, actions).mean()
+            actor_loss = -(own_rewards + self.gamma * self.critic(own_next_obs)).mean()
             self.actor.optimizer.zero_grad()
             actor_loss.backward(inputs=actor_params)
             self.actor.optimizer.step()
@@ -522,54 +527,36 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     ) -> torch.Tensor:
         """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
         what the actor's action (``own_actions``) would have gained over the replayed one."""
-        return self._policy_correction(obs, own_actions, replayed_actions)[0]
-
-    def _policy_correction(
-        self,
-        obs: torch.Tensor,
-        own_actions: torch.Tensor,
-        replayed_actions: torch.Tensor,
-        next_obs: torch.Tensor | None = None,
-    ) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """:meth:`policy_correction_term`, and V_target(``next_obs``) (the real next states)
-        from the same forward pass of V_target, ``None`` without ``next_obs``."""
         # One batch of both actions: half the calls of the networks
-        both, next_values = self._model_return(
-            obs.repeat(2, 1),
-            torch.cat([own_actions, replayed_actions]),
-            self.critic_target,
-            next_obs,
+        both = self.model_return(
+            obs.repeat(2, 1), torch.cat([own_actions, replayed_actions]), self.critic_target
         )
         own, replayed = both.chunk(2)
-        return own - replayed, next_values
+        return own - replayed
 
     def model_return(
         self, obs: torch.Tensor, actions: torch.Tensor, critic: ValueCritic | None = None
     ) -> torch.Tensor:
         """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``
         (``critic``: the V to use, the trained one by default)."""
-        return self._model_return(obs, actions, self.critic if critic is None else critic)[0]
+        critic = self.critic if critic is None else critic
+        next_obs, rewards = self._model_step(obs, actions)
+        return rewards + self.gamma * critic(next_obs)
 
-    def _model_return(
-        self,
-        obs: torch.Tensor,
-        actions: torch.Tensor,
-        critic: ValueCritic,
-        real_next_obs: torch.Tensor | None = None,
-    ) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """:meth:`model_return`, and ``critic(real_next_obs)`` from the same forward pass of the
-        critic (``None`` without ``real_next_obs``)."""
+    def _model_step(
+        self, obs: torch.Tensor, actions: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """G's next state from (s, a) and the model's reward: r(s, a), with demonstrations
+        L(G(s, a)) - L(s) in place of it or added to it."""
         # G and r read the same (normalised s, a): built once
         inputs = self.dynamics.inputs(obs, actions)
         next_obs = obs + self.normalizer.delta.inverse(self.dynamics.net(inputs))
-        rewards = self._demo_rewards(obs, next_obs) if self.demo_discriminator is not None else 0
-        if self._uses_reward_model:
-            rewards = rewards + self.reward_model(inputs)
-        if real_next_obs is None:
-            return rewards + self.gamma * critic(next_obs), None
-        n_real = len(real_next_obs)
-        values = critic(torch.cat([real_next_obs, next_obs]))
-        return rewards + self.gamma * values[n_real:], values[:n_real]
+        rewards = self.reward_model(inputs) if self._uses_reward_model else None
+        if self.demo_discriminator is not None:
+            demo_rewards = self._demo_rewards(obs, next_obs)
+            rewards = demo_rewards if rewards is None else demo_rewards + rewards
+        assert rewards is not None  # without demonstrations r is always used
+        return next_obs, rewards
 
     def training_rewards(
         self, obs: torch.Tensor, next_obs: torch.Tensor, env_rewards: torch.Tensor
