@@ -1,4 +1,5 @@
 import io
+import json
 import math
 
 import gymnasium as gym
@@ -219,6 +220,17 @@ def test_save_load_round_trip(tmp_path):
     np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
     np.testing.assert_array_equal(model.demonstrations, loaded.demonstrations)
     assert loaded._n_model_updates == model._n_model_updates
+    # The termination head (the default) comes back with its weights
+    assert loaded.termination_model and loaded.reward_model.termination_head
+    obs = torch.as_tensor(observations)
+    actions = torch.as_tensor(model.predict(observations)[0])
+    with torch.no_grad():
+        torch.testing.assert_close(
+            loaded.termination_probability(obs, actions),
+            model.termination_probability(obs, actions),
+            rtol=0,
+            atol=0,
+        )
 
     loaded.load_replay_buffer(tmp_path / "buffer.pkl")
     assert loaded.replay_buffer.size() == model.replay_buffer.size() == 150
@@ -254,6 +266,30 @@ def test_files_saved_before_the_shared_normalizer_load(tmp_path):
     assert same(model.policy.state_dict(), loaded.policy.state_dict())
     observations = np.stack([loaded.observation_space.sample() for _ in range(8)])
     np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
+
+
+def old_format_data(content: bytes) -> bytes:
+    """An SB3 ``data`` member as the version before the termination model wrote it."""
+    data = json.loads(content)
+    del data["termination_model"]
+    del data["policy_kwargs"]["use_termination_model"]
+    return json.dumps(data).encode()
+
+
+def test_files_saved_before_the_termination_model_load(tmp_path):
+    model = make_model(termination_model=False)
+    model.learn(150)
+    model.save(tmp_path / "model.zip")
+    old = rewrite_zip_member(tmp_path / "model.zip", tmp_path / "old.zip", "data", old_format_data)
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=1)
+    loaded = ModelBasedDDPG.load(old, env=env)
+    # Built as it was saved: no termination head, and the model's return as it was
+    assert not loaded.termination_model and not loaded.reward_model.termination_head
+    assert same(model.policy.state_dict(), loaded.policy.state_dict())
+    observations = np.stack([env.observation_space.sample() for _ in range(8)])
+    np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
+    loaded.learn(120)
+    assert "train/termination_loss" not in loaded.logger.name_to_value
 
 
 def test_same_seed_same_weights():
@@ -299,6 +335,7 @@ def test_same_seed_same_weights():
         ({"verbose": -1}, "verbose must be an integer >= 0"),
         ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
+        ({"termination_model": 1}, "termination_model must be True or False, got 1"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),
         ({"demo_train_freq": 0}, "demo_train_freq must be an integer >= 1"),
         ({"demonstrations": np.zeros((10, 4))}, r"demonstrations.*\(n, 3\).*\(10, 4\)"),
@@ -380,8 +417,9 @@ def test_demo_reward_changes_the_rewards(demo_reward):
     expected = demo if demo_reward == "replace" else env_rewards + demo
     torch.testing.assert_close(rewards, expected)
     assert not torch.allclose(rewards, env_rewards)
-    # In "replace" mode the env reward is not modelled at all
+    # In "replace" mode the env reward is not modelled at all; termination is, in both
     assert ("train/reward_model_loss" in model.logger.name_to_value) == (demo_reward == "add")
+    assert np.isfinite(model.logger.name_to_value["train/termination_loss"])
 
 
 def optimizer_steps(module: torch.nn.Module) -> int:
@@ -400,6 +438,98 @@ def test_demo_discriminator_trains_in_train_on_its_own_frequency(demo_train_freq
     assert optimizer_steps(model.demo_discriminator) == 20 + 50 // demo_train_freq
     assert optimizer_steps(model.dynamics) == 20 + 50
     assert np.isfinite(model.logger.name_to_value["train/demo_wasserstein"])
+
+
+class EdgeEnv(gym.Env):
+    """x moves by 0.3 * action from [0.3, 0.9); crossing x = 1 ends the episode by a termination or
+    a truncation (``end``), and a 30-step time limit truncates it otherwise. Reward 1 a step."""
+
+    observation_space = gym.spaces.Box(-10, 10, (1,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    def __init__(self, end: str = "terminated"):
+        self.end = end
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = self.np_random.uniform(0.3, 0.9), 0
+        return np.array([self.x], np.float32), {}
+
+    def step(self, action):
+        self.x += 0.3 * float(action[0])
+        self.t += 1
+        crossed = self.x > 1
+        terminated = crossed and self.end == "terminated"
+        truncated = (crossed and self.end == "truncated") or self.t >= 30
+        return np.array([self.x], np.float32), 1.0, terminated, truncated, {}
+
+
+def edge_termination_probability(end: str, **kwargs) -> tuple[float, float]:
+    """The termination model's probability on EdgeEnv (``end``) after fitting 600 random
+    transitions (500 model updates): at (x, a) pairs that cross x = 1 (0.95 or 0.9, pushing +1),
+    the smallest, and at pairs far from it (0.3 or 0.5, pushing -1 or 0), the largest."""
+    model = make_model(
+        EdgeEnv(end),
+        learning_starts=600,
+        model_warmup_steps=500,
+        model_learning_rate=1e-2,
+        batch_size=64,
+        policy_kwargs=dict(net_arch=[16], model_net_arch=[16]),
+        **kwargs,
+    )
+    model.learn(600)  # random actions only
+    assert model.replay_buffer.dones.sum() >= 20  # enough episodes cross
+    model.train(gradient_steps=1, batch_size=64)  # the 500 model updates, then one more
+    with torch.no_grad():
+        crossing = model.termination_probability(torch.tensor([[0.95], [0.9]]), torch.ones(2, 1))
+        far = model.termination_probability(
+            torch.tensor([[0.3], [0.5]]), torch.tensor([[-1.0], [0.0]])
+        )
+    return crossing.min().item(), far.max().item()
+
+
+def test_termination_model_learns_terminal_transitions():
+    crossing, far = edge_termination_probability("terminated")
+    assert crossing > 0.7 and far < 0.05
+
+
+def test_truncations_are_not_learned_as_terminations():
+    # The buffer takes truncations out of the sampled dones (handle_timeout_termination=True)
+    crossing, far = edge_termination_probability("truncated")
+    assert crossing < 0.05 and far < 0.05
+    # Counted as terminations (as the critic then does too), they are learnt as such
+    crossing, _ = edge_termination_probability(
+        "truncated", replay_buffer_kwargs={"handle_timeout_termination": False}
+    )
+    assert crossing > 0.7
+
+
+def test_model_return_is_cut_at_predicted_terminals():
+    model = make_model()
+    model.learn(150)
+    obs = torch.as_tensor(model.replay_buffer.observations[:32, 0])
+    actions = torch.as_tensor(model.replay_buffer.actions[:32, 0])
+    termination_bias = model.reward_model.net[-1].bias
+    with torch.no_grad():
+        rewards = model.reward_model(model.dynamics.inputs(obs, actions))
+        values = model.critic(model.dynamics.predict_next_obs(obs, actions))
+        p_terminal = model.termination_probability(obs, actions)
+        expected = rewards + model.gamma * (1 - p_terminal) * values
+        torch.testing.assert_close(model.model_return(obs, actions), expected)
+        # A certain termination leaves the reward alone; none, the reward and the whole value
+        termination_bias[1] = 50.0
+        torch.testing.assert_close(model.model_return(obs, actions), rewards)
+        termination_bias[1] = -50.0
+        torch.testing.assert_close(model.model_return(obs, actions), rewards + model.gamma * values)
+    # Without the termination model the episode always goes on
+    plain = make_model(termination_model=False)
+    plain.learn(150)
+    with torch.no_grad():
+        rewards = plain.reward_model(plain.dynamics.inputs(obs, actions))
+        values = plain.critic(plain.dynamics.predict_next_obs(obs, actions))
+        torch.testing.assert_close(plain.model_return(obs, actions), rewards + plain.gamma * values)
+    with pytest.raises(ValueError, match="termination_model=False"):
+        plain.termination_probability(obs, actions)
 
 
 def test_timeouts_are_not_terminations():

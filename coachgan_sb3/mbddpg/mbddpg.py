@@ -31,6 +31,7 @@ from coachgan_sb3.mbddpg.policies import (
     MlpPolicy,
     ModelBasedDDPGPolicy,
     ReplayNormalizer,
+    RewardModel,
     ScoreNetwork,
     ValueCritic,
 )
@@ -112,7 +113,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
       generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
-      r: MSE on the environment's rewards. (Every ``model_train_freq`` gradient steps.)
+      r: MSE on the environment's rewards; with ``termination_model``, its termination head:
+      binary cross-entropy on the transitions' true terminations. (Every ``model_train_freq``
+      gradient steps.)
     - L, with demonstrations: one WGAN-GP step, expert states against the batch's next states.
       (Every ``demo_train_freq`` gradient steps.)
     - Critic: V(s) regressed on r + gamma * (1 - done) * V_target(s') on real transitions (so it
@@ -124,13 +127,20 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
       current actor. On the reachers the uncorrected V is far from the actor's returns on the
       states it visits (below them, or with 2 updates per env step far above them, the actor
       then steering G to where V is wrong); corrected it follows them.
-    - Actor: maximises r(s, pi(s)) + gamma * V(G(s, pi(s))), the gradient passing through G and r
-      (whose parameters are frozen for this step), then V_target is polyak-updated.
+    - Actor: maximises r(s, pi(s)) + gamma * (1 - p_T(s, pi(s))) * V(G(s, pi(s))), the gradient
+      passing through G and r (whose parameters are frozen for this step), then V_target is
+      polyak-updated.
 
-    Terminal states: the model does not predict termination, so the actor's objective assumes the
-    episode goes on after the predicted state. That is exact for tasks that only end by a time
-    limit (Pendulum, Reacher) and biased only near true terminal states otherwise; the critic
-    itself still learns from real (masked) terminal transitions.
+    Terminal states: with ``termination_model=True`` (the default) the reward model has a second
+    output, the logit of p_T(s, a), the probability that (s, a) ends the episode, learnt from the
+    replay buffer's ``dones``, which exclude time-limit truncations
+    (``handle_timeout_termination=True``, the default). The model's return stops there by that
+    probability: r + gamma * (1 - p_T) * V(G(s, a)), in the actor's objective and in the policy
+    correction's Q. Without it (``False``) the model assumes the episode goes on after every
+    predicted state: exact for tasks that only end by a time limit (Pendulum, Reacher), biased
+    near true terminal states otherwise, where V(G(s, a)) extrapolates the value of a state the
+    episode never continues from. The critic itself learns from the real (masked) terminal
+    transitions either way.
 
     Reward from demonstrations: with ``demonstrations``, a WGAN-GP critic L(s) learns to score
     expert states above the agent's (a Lipschitz critic keeps the reward on the scale of a state
@@ -176,10 +186,16 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             ``0`` turns the adversarial stream off (no D_m is built or trained).
         policy_correction: correct the critic's target from the replayed action a to the
             actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the
-            model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)). V then values the current
-            actor rather than the mixture of past behaviours in the buffer, while the real
-            reward and next state stay in the target (the model only prices the change of
-            action).
+            model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) * V_target(G(s, a)). V then
+            values the current actor rather than the mixture of past behaviours in the buffer,
+            while the real reward and next state stay in the target (the model only prices the
+            change of action).
+        termination_model: whether the reward model also predicts termination and the model's
+            return stops at predicted terminal states (see "Terminal states" above); True or
+            False. It learns from the replay buffer's ``dones``: with
+            ``replay_buffer_kwargs={"handle_timeout_termination": False}`` these include
+            time-limit truncations, which it then learns as terminations (as the critic does).
+            With ``demo_reward="replace"`` r's network is trained for this head alone.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
@@ -218,7 +234,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     critic: ValueCritic
     critic_target: ValueCritic
     dynamics: EnvironmentModel
-    reward_model: ScoreNetwork
+    reward_model: RewardModel
     transition_critic: ScoreNetwork | None
     demo_discriminator: ScoreNetwork | None
     normalizer: ReplayNormalizer
@@ -244,6 +260,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         model_warmup_steps: int = 200,
         adversarial_weight: float = 0.1,
         policy_correction: bool = False,
+        termination_model: bool = True,
         transition_critic_steps: int = 2,
         gradient_penalty_weight: float = 10.0,
         demonstrations: "np.ndarray | str | os.PathLike[str] | MinariDataset | None" = None,
@@ -302,8 +319,12 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         check_number("gradient_penalty_weight", gradient_penalty_weight, low=0.0)
         check_number("tau", tau, low=0.0, strict=True, high=1.0)
         check_number("gamma", gamma, low=0.0, high=1.0)
-        if not isinstance(policy_correction, bool):
-            raise ValueError(f"policy_correction must be True or False, got {policy_correction!r}")
+        for name, flag in (
+            ("policy_correction", policy_correction),
+            ("termination_model", termination_model),
+        ):
+            if not isinstance(flag, bool):
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
         if demo_reward not in DEMO_REWARD_MODES:
             raise ValueError(f"demo_reward must be one of {DEMO_REWARD_MODES}, got {demo_reward!r}")
 
@@ -339,6 +360,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.model_warmup_steps = model_warmup_steps
         self.adversarial_weight = adversarial_weight
         self.policy_correction = policy_correction
+        self.termination_model = termination_model
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
@@ -354,6 +376,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             model_learning_rate=model_learning_rate,
             use_transition_critic=adversarial_weight > 0,
             use_demo_discriminator=self.demonstrations is not None,
+            use_termination_model=termination_model,
         )
         self._n_model_updates = 0
         # Running statistics of the observations and state changes stored in the replay buffer
@@ -385,6 +408,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     def _setup_model(self) -> None:
         super()._setup_model()
         self._create_aliases()
+        # What the policy was built with: files saved before the termination model have none
+        self.termination_model = self.policy.use_termination_model
         if self._obs_rms is None:
             self._obs_rms = RunningMeanStd(shape=self.observation_space.shape)
             self._delta_rms = RunningMeanStd(shape=self.observation_space.shape)
@@ -401,7 +426,13 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     @property
     def _uses_reward_model(self) -> bool:
+        """Whether the env's reward is modelled (r's reward output is trained and used)."""
         return self.demo_discriminator is None or self.demo_reward == "add"
+
+    @property
+    def _trains_reward_model(self) -> bool:
+        """Whether r's network is trained: for the reward, the termination head or both."""
+        return self._uses_reward_model or self.termination_model
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
@@ -435,21 +466,21 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             actions = self.actor(obs)
             # The model's step from (s, pi(s)), with its graph for the actor's loss; detached, it
             # also prices the policy correction (G, r and L do not change in between)
-            own_next_obs, own_rewards = self._model_step(obs, actions)
+            own_next_obs, own_rewards, own_continues = self._model_step(obs, actions)
 
             with torch.no_grad():
                 rewards = self.training_rewards(
                     obs, replay_data.next_observations, replay_data.rewards
                 )
                 if self.policy_correction:
-                    replayed_next_obs, replayed_rewards = self._model_step(obs, replay_data.actions)
+                    replayed = self._model_step(obs, replay_data.actions)
                     # V_target of the real next states and of the model's two, in one forward pass
                     next_values, own_values, replayed_values = self.critic_target(
-                        torch.cat([replay_data.next_observations, own_next_obs, replayed_next_obs])
+                        torch.cat([replay_data.next_observations, own_next_obs, replayed[0]])
                     ).chunk(3)
-                    correction = (own_rewards + self.gamma * own_values) - (
-                        replayed_rewards + self.gamma * replayed_values
-                    )
+                    correction = self._model_value(
+                        own_rewards, own_continues, own_values
+                    ) - self._model_value(replayed[1], replayed[2], replayed_values)
                 else:
                     next_values = self.critic_target(replay_data.next_observations)
                 target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
@@ -463,7 +494,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
             # The actor's gradient flows through V, G and r (and L) without changing them: the
             # backward pass goes to the actor's parameters only (no requires_grad toggling)
-            actor_loss = -(own_rewards + self.gamma * self.critic(own_next_obs)).mean()
+            own_values = self.critic(own_next_obs)
+            actor_loss = -self._model_value(own_rewards, own_continues, own_values).mean()
             self.actor.optimizer.zero_grad()
             actor_loss.backward(inputs=actor_params)
             self.actor.optimizer.step()
@@ -509,12 +541,22 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             losses["dynamics_adversarial_loss"].append(adversarial_loss.detach())
         losses["dynamics_loss"].append(dynamics_loss.detach())
         trained = [self.dynamics]
-        if self._uses_reward_model:
+        if self._trains_reward_model:
             # r's parameters are not G's: the sum's backward pass gives each its own gradient
-            reward_loss = F.mse_loss(self.reward_model(inputs), replay_data.rewards)
-            loss = loss + reward_loss
+            rewards, termination_logits = self.reward_model.outputs(inputs)
+            if self._uses_reward_model:
+                reward_loss = F.mse_loss(rewards, replay_data.rewards)
+                loss = loss + reward_loss
+                losses["reward_model_loss"].append(reward_loss.detach())
+            if termination_logits is not None:
+                # The sampled dones are true terminations: the buffer takes time-limit
+                # truncations out of them (handle_timeout_termination)
+                termination_loss = F.binary_cross_entropy_with_logits(
+                    termination_logits, replay_data.dones
+                )
+                loss = loss + termination_loss
+                losses["termination_loss"].append(termination_loss.detach())
             trained.append(self.reward_model)
-            losses["reward_model_loss"].append(reward_loss.detach())
         for net in trained:
             net.optimizer.zero_grad()
         # To G's and r's parameters only: D_m is not trained by G's loss
@@ -525,8 +567,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     def policy_correction_term(
         self, obs: torch.Tensor, own_actions: torch.Tensor, replayed_actions: torch.Tensor
     ) -> torch.Tensor:
-        """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * V_target(G(s, a)):
-        what the actor's action (``own_actions``) would have gained over the replayed one."""
+        """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) *
+        V_target(G(s, a)) (:meth:`model_return`): what the actor's action (``own_actions``)
+        would have gained over the replayed one."""
         # One batch of both actions: half the calls of the networks
         both = self.model_return(
             obs.repeat(2, 1), torch.cat([own_actions, replayed_actions]), self.critic_target
@@ -537,26 +580,55 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     def model_return(
         self, obs: torch.Tensor, actions: torch.Tensor, critic: ValueCritic | None = None
     ) -> torch.Tensor:
-        """The actor's objective r(s, a) + gamma * V(G(s, a)), differentiable in ``actions``
-        (``critic``: the V to use, the trained one by default)."""
+        """The actor's objective r(s, a) + gamma * (1 - p_T(s, a)) * V(G(s, a)), differentiable
+        in ``actions`` (``critic``: the V to use, the trained one by default; p_T: the
+        termination model's probability, 0 without it)."""
         critic = self.critic if critic is None else critic
-        next_obs, rewards = self._model_step(obs, actions)
-        return rewards + self.gamma * critic(next_obs)
+        next_obs, rewards, continues = self._model_step(obs, actions)
+        return self._model_value(rewards, continues, critic(next_obs))
+
+    def termination_probability(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """p_T(s, a), the termination model's probability that (s, a) ends the episode, shape
+        ``(batch, 1)``.
+
+        Raises:
+            ValueError: if the model was built with ``termination_model=False``.
+        """
+        _, logits = self.reward_model.outputs(self.dynamics.inputs(obs, actions))
+        if logits is None:
+            raise ValueError("this model has no termination model (termination_model=False)")
+        return torch.sigmoid(logits)
 
     def _model_step(
         self, obs: torch.Tensor, actions: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """G's next state from (s, a) and the model's reward: r(s, a), with demonstrations
-        L(G(s, a)) - L(s) in place of it or added to it."""
-        # G and r read the same (normalised s, a): built once
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """G's next state from (s, a), the model's reward (r(s, a); with demonstrations
+        L(G(s, a)) - L(s) in place of it or added to it) and 1 - p_T(s, a), the probability
+        that the episode goes on (``None`` without the termination model)."""
+        # G and r read the same (normalised s, a): built once; r's one forward pass gives the
+        # reward and the termination logit
         inputs = self.dynamics.inputs(obs, actions)
         next_obs = obs + self.normalizer.delta.inverse(self.dynamics.net(inputs))
-        rewards = self.reward_model(inputs) if self._uses_reward_model else None
+        rewards, continues = None, None
+        if self._trains_reward_model:
+            reward, termination_logits = self.reward_model.outputs(inputs)
+            if self._uses_reward_model:
+                rewards = reward
+            if termination_logits is not None:
+                continues = torch.sigmoid(-termination_logits)  # 1 - p_T, exact near p_T = 1
         if self.demo_discriminator is not None:
             demo_rewards = self._demo_rewards(obs, next_obs)
             rewards = demo_rewards if rewards is None else demo_rewards + rewards
         assert rewards is not None  # without demonstrations r is always used
-        return next_obs, rewards
+        return next_obs, rewards, continues
+
+    def _model_value(
+        self, rewards: torch.Tensor, continues: torch.Tensor | None, values: torch.Tensor
+    ) -> torch.Tensor:
+        """rewards + gamma * continues * values (continues ``None``: 1)."""
+        if continues is None:
+            return rewards + self.gamma * values
+        return rewards + self.gamma * continues * values
 
     def training_rewards(
         self, obs: torch.Tensor, next_obs: torch.Tensor, env_rewards: torch.Tensor

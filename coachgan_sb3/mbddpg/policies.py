@@ -6,7 +6,9 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
 - ``actor`` pi(s), a deterministic tanh policy (SB3's TD3 actor);
 - ``critic`` V(s), a state-value network, and its polyak-averaged copy ``critic_target``;
 - ``dynamics`` G(s, a), the environment model predicting the normalised change of state;
-- ``reward_model`` r(s, a), fitted to the environment's rewards;
+- ``reward_model`` r(s, a), fitted to the environment's rewards, and with the termination model
+  a second output of the same network, the logit of the probability that (s, a) ends the
+  episode;
 - ``transition_critic`` D_m(s, a, s'), the WGAN-GP critic of the adversarial model stream
   (``None`` when that stream is off);
 - ``demo_discriminator`` L(s), the expert-vs-agent state critic of the demonstration reward
@@ -167,8 +169,8 @@ class EnvironmentModel(nn.Module):
 class ScoreNetwork(nn.Module):
     """An MLP from a flat input to one score.
 
-    The reward model r(s, a), the transition critic D_m(s, a, s') and the demonstration
-    discriminator L(s) are all of this shape.
+    The transition critic D_m(s, a, s') and the demonstration discriminator L(s) are of this
+    shape (the reward model, :class:`RewardModel`, too without its termination head).
 
     Args:
         input_dim: size of the input vector.
@@ -184,6 +186,44 @@ class ScoreNetwork(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
+
+
+class RewardModel(nn.Module):
+    """Reward model r(s, a), optionally with a termination head: one MLP whose one forward pass
+    gives the reward and the logit of the probability that (s, a) ends the episode by a true
+    termination (not a time limit).
+
+    Args:
+        input_dim: size of the input vector (the normalised observation and the action).
+        net_arch: hidden layer sizes.
+        activation_fn: activation function.
+        termination_head: whether the network has the termination output (a second column).
+    """
+
+    def __init__(
+        self,
+        input_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+        termination_head: bool = False,
+    ):
+        super().__init__()
+        self.termination_head = termination_head
+        self.net = nn.Sequential(
+            *create_mlp(input_dim, 2 if termination_head else 1, net_arch, activation_fn)
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """The predicted reward, shape ``(batch, 1)``."""
+        return self.outputs(x)[0]
+
+    def outputs(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The predicted reward and termination logit, each ``(batch, 1)`` (the logit ``None``
+        without the head), from one forward pass."""
+        out = self.net(x)
+        if not self.termination_head:
+            return out, None
+        return out[:, :1], out[:, 1:]
 
 
 #: The normaliser's statistics as files saved before it was one module name them.
@@ -229,6 +269,8 @@ class ModelBasedDDPGPolicy(BasePolicy):
         model_learning_rate: learning rate of G, r, D_m and L (constant).
         use_transition_critic: whether to build D_m (the adversarial model stream).
         use_demo_discriminator: whether to build L (the demonstration reward).
+        use_termination_model: whether r has a termination head (``False`` by default, as in
+            the files saved before it existed).
         features_extractor_class: features extractor of the actor and the critic.
         features_extractor_kwargs: keyword arguments to pass to the features extractor.
         normalize_images: whether to normalize images or not, dividing by 255.0.
@@ -247,7 +289,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
     critic: ValueCritic
     critic_target: ValueCritic
     dynamics: EnvironmentModel
-    reward_model: ScoreNetwork
+    reward_model: RewardModel
     transition_critic: ScoreNetwork | None
     demo_discriminator: ScoreNetwork | None
     normalizer: ReplayNormalizer
@@ -263,6 +305,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         model_learning_rate: float = 1e-3,
         use_transition_critic: bool = True,
         use_demo_discriminator: bool = False,
+        use_termination_model: bool = False,
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
@@ -304,6 +347,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         self.model_learning_rate = model_learning_rate
         self.use_transition_critic = use_transition_critic
         self.use_demo_discriminator = use_demo_discriminator
+        self.use_termination_model = use_termination_model
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -336,7 +380,9 @@ class ModelBasedDDPGPolicy(BasePolicy):
 
         model_arch, act = self.model_net_arch, self.activation_fn
         self.dynamics = EnvironmentModel(obs_dim, action_dim, model_arch, self.normalizer, act)
-        self.reward_model = ScoreNetwork(obs_dim + action_dim, model_arch, act)
+        self.reward_model = RewardModel(
+            obs_dim + action_dim, model_arch, act, termination_head=self.use_termination_model
+        )
         self.transition_critic = (
             ScoreNetwork(2 * obs_dim + action_dim, model_arch, act)
             if self.use_transition_critic
@@ -379,6 +425,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
                 model_learning_rate=self.model_learning_rate,
                 use_transition_critic=self.use_transition_critic,
                 use_demo_discriminator=self.use_demo_discriminator,
+                use_termination_model=self.use_termination_model,
                 lr_schedule=self._dummy_schedule,
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,
