@@ -68,6 +68,10 @@ ENVS: dict[str, EnvConfig] = {
         gym_id="PlanarReacher-v0",
         mbddpg=REACHER_MBDDPG,
     ),
+    # A balance task that ends by true terminations (the pole past 0.2 rad; 1000-step limit):
+    # the termination model's env. SB3's DDPG with its defaults and noise 0.1 reaches a mean
+    # return of 950 in about 9000 steps (issue 15).
+    "InvertedPendulum-v5": EnvConfig(threshold=950.0, steps=20_000, common=dict(COMMON)),
 }
 
 # ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
