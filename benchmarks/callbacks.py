@@ -1,10 +1,19 @@
-"""SB3 callbacks the benchmark studies share: a wall-clock budget and the timing of training."""
+"""What the benchmark studies share on the SB3 side: a wall-clock budget, the timing of
+training and a run's logger."""
 
 from __future__ import annotations
 
+import importlib.util
 import time
 
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger, configure
+
+
+def run_logger(folder: str) -> Logger:
+    """SB3's logger writing CSV, and TensorBoard where it is installed, to ``folder``."""
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+    return configure(folder, ["csv", "tensorboard"] if tensorboard else ["csv"])
 
 
 class TimeBudget(BaseCallback):

@@ -42,7 +42,7 @@ from stable_baselines3.common.callbacks import (
     StopTrainingOnRewardThreshold,
 )
 
-from benchmarks.callbacks import LearningTimer
+from benchmarks.callbacks import LearningTimer, run_logger
 from benchmarks.figures import pyplot, save_figure
 from benchmarks.harness import (
     add_kwargs_option,
@@ -84,11 +84,16 @@ def run(
     stop: bool,
     common_kwargs: dict[str, Any],
     mbddpg_kwargs: dict[str, Any],
+    log_dir: str | None = None,
 ) -> dict[str, Any]:
     """One (env, algorithm, seed) run of the grid: its steps to the threshold, seconds per
-    step and evaluation curve ``[[env steps, mean return], ...]``."""
+    step and evaluation curve ``[[env steps, mean return], ...]``; with ``log_dir``, SB3's
+    logger writes the training and evaluation records there (CSV, and TensorBoard where it is
+    installed)."""
     threshold = ENVS[env_id].threshold
     model = make_model(env_id, algo, seed, common_kwargs, mbddpg_kwargs)
+    if log_dir is not None:
+        model.set_logger(run_logger(log_dir))
     timer = LearningTimer()
     evaluation = TimedEvalCallback(
         timer,
@@ -180,6 +185,11 @@ def main() -> None:
     parser.add_argument(
         "--out", type=Path, help="directory for results.json, the plots and the finished runs"
     )
+    parser.add_argument(
+        "--logs",
+        action="store_true",
+        help="SB3's logger records of every run in DIR/logs/ (CSV, TensorBoard if installed)",
+    )
     add_sweep_options(parser)
     args = parser.parse_args()
 
@@ -202,6 +212,9 @@ def main() -> None:
                 common_kwargs=args.common_kwargs,
                 mbddpg_kwargs=args.mbddpg_kwargs,
             ),
+            untracked=dict(log_dir=str(args.out / "logs" / env_id / algo / f"seed{seed}"))
+            if args.out and args.logs
+            else {},
         )
         for env_id in args.envs
         for seed in args.seeds

@@ -184,9 +184,12 @@ def run_grid(
         + (f" ({mode})" if todo else ""),
         flush=True,
     )
+    nodes: dict[str, int] = {}
     try:
         finished = _ray_runs(todo, options) if mode == "Ray" else _serial_runs(todo)
         for run, record in finished:
+            if record["ray_node"]:
+                nodes[record["ray_node"]] = nodes.get(record["ray_node"], 0) + 1
             # As a kept run reads back, so a result is the same however it ran
             record["result"] = as_json(record["result"], run.name)
             if out is not None:
@@ -198,6 +201,8 @@ def run_grid(
         where = f", kept in {out / 'runs'}; run the same command again for the rest" if out else ""
         print(f"\nsweep stopped: {kept} of {len(runs)} runs finished{where}", flush=True)
         raise SystemExit(130) from None
+    if nodes:
+        print(f"sweep: runs per Ray node {nodes}", flush=True)
     return results
 
 
@@ -286,12 +291,16 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
     }
     started_here = not ray.is_initialized()
     if started_here:
+        local = options.ray_address is None
         ray.init(
             address=options.ray_address,
-            num_cpus=None if options.ray_address else options.ray_cpus,
+            num_cpus=options.ray_cpus if local else None,
             include_dashboard=False,
             runtime_env=runtime_env,
             log_to_driver=True,
+            # Ray runs its workers 15 nicer than itself: any other process on the machine
+            # would then slow the runs. The runs are the work here.
+            _system_config={"worker_niceness": 0} if local else None,
         )
     task = ray.remote(num_cpus=1, max_retries=options.retries)(_ray_task)
     pending = {task.remote(run.fn, {**run.kwargs, **run.untracked}): run for run in todo}
@@ -306,13 +315,3 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
             ray.cancel(ref, force=True)
         if started_here:
             ray.shutdown()
-
-
-def node_counts(out: Path, runs: Sequence[Run]) -> dict[str, int]:
-    """How many of ``runs`` (kept in ``out``) each Ray node ran (``"serial"`` for the others)."""
-    counts: dict[str, int] = {}
-    for run in runs:
-        record = json.loads(_run_file(out, run.name).read_text())
-        node = record.get("ray_node") or "serial"
-        counts[node] = counts.get(node, 0) + 1
-    return counts

@@ -35,6 +35,7 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         json.dumps(common),
         "--mbddpg-kwargs",
         json.dumps(mbddpg),
+        "--logs",
     )
     assert set(results) == {"PlanarReacher-v0-3links"}
     per_algo = results["PlanarReacher-v0-3links"]
@@ -56,3 +57,8 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         assert [[step for step, _ in curve] for curve in runs] == [[30, 60], [30, 60]]
         assert all(ret < 0 for curve in runs for _, ret in curve)
     assert (tmp_path / "learning_curves.png").stat().st_size > 10_000
+    # SB3's logger: each run's records, its evaluations among them
+    for algo in ("ModelBasedDDPG", "DDPG"):
+        log = tmp_path / "logs" / "PlanarReacher-v0-3links" / algo / "seed1" / "progress.csv"
+        header = log.read_text().splitlines()[0].split(",")
+        assert "eval/mean_reward" in header and "time/total_timesteps" in header

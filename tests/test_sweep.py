@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from helpers import run_benchmark
 
-from benchmarks.sweep import Run, SweepOptions, as_json, node_counts, run_grid
+from benchmarks.sweep import Run, SweepOptions, as_json, run_grid
 
 ray = pytest.importorskip("ray")  # the test extra installs it
 # Ray's workers get this module's functions by value: tests/ is not importable there
@@ -106,7 +106,8 @@ def test_ray_retries_a_run_whose_worker_is_killed(tmp_path):
     killer.join(timeout=1)
     assert results == run_grid(runs, out, SweepOptions(serial=True))  # all kept
     assert len(starts(marks, 0)) == 2 and starts(marks, 1) and starts(marks, 2)
-    assert sum(node_counts(out, runs).values()) == 3
+    records = [json.loads(p.read_text()) for p in sorted((out / "runs" / "x").iterdir())]
+    assert len(records) == 3 and all(record["ray_node"] for record in records)
 
 
 def test_ctrl_c_in_a_ray_sweep_cancels_the_rest_and_keeps_the_finished(tmp_path):
