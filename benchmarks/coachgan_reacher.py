@@ -30,7 +30,9 @@ lies towards the rim of the goal disc (the arm comes in from outside). On seed 0
 
 Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``, and per seed the expert's ISV
 dataset and the teacher (``OUT/seed<k>/isv_dataset.npz``, ``teacher.pt``), which
-``python -m benchmarks.coachgan_reacher_diagnostics`` reads. Usage::
+``python -m benchmarks.coachgan_reacher_diagnostics`` reads. Several seeds run side by side as
+the runs of a sweep (:mod:`benchmarks.sweep`: Ray tasks, or ``--serial``), each kept in
+``OUT/runs/`` as it finishes. Usage::
 
     python -m benchmarks.coachgan_reacher --out runs/reacher             # ~8 min a seed
     python -m benchmarks.coachgan_reacher --out runs/reacher --seeds 2

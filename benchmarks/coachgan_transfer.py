@@ -14,7 +14,11 @@ from scratch on the 5-joint arm for as long as the transfer took.
 Every model is scored on the same 500 held-out launches: one pose per launch (sampled), arm
 held, ball flown (paper Figure 11); the balls are then played out for the wall accuracy.
 Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
-``OUT/fig8_solutions.png`` and ``OUT/fig11_interception.png``. Usage::
+``OUT/fig8_solutions.png`` (the first seed's models) and ``OUT/fig11_interception.png``. The seeds
+are the runs of a sweep (:mod:`benchmarks.sweep`): one seed runs in this process, with a worker
+process for the fits that can go beside the expert and the teacher; several run side by side
+as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each kept in
+``OUT/runs/`` as it finishes. Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
