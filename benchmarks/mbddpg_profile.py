@@ -99,6 +99,7 @@ def run_worker(code: Path, job: dict[str, Any]) -> dict[str, float]:
 
 
 def summarize(runs: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
+    """Per env, DDPG's and each checkout's medians over the repeats, with the ratios to DDPG."""
     summary: dict[str, Any] = {}
     for env_id in dict.fromkeys(r["env"] for r in runs):
 
@@ -109,7 +110,9 @@ def summarize(runs: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
 
         ddpg = {key: median("DDPG", key) for key in ("seconds_per_step", "seconds_per_update")}
         summary[env_id] = {"DDPG": ddpg}
-        for label in labels:
+        measured = {r["label"] for r in runs if r["env"] == env_id}
+        # The rows measured so far (the file is rewritten after every run)
+        for label in (label for label in labels if label in measured):
             row = {key: median(label, key) for key in ddpg}
             row["step_ratio"] = row["seconds_per_step"] / ddpg["seconds_per_step"]
             row["update_ratio"] = row["seconds_per_update"] / ddpg["seconds_per_update"]
