@@ -306,8 +306,11 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
     pending = {task.remote(run.fn, {**run.kwargs, **run.untracked}): run for run in todo}
     try:
         while pending:
-            [ref], _ = ray.wait(list(pending), num_returns=1)
-            run = pending.pop(ref)
+            # Back in Python every second, where Ctrl-C raises KeyboardInterrupt
+            done, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+            if not done:
+                continue
+            run = pending.pop(ref := done[0])
             result, seconds, where = ray.get(ref)
             yield run, _record(run, result, seconds, where)
     finally:

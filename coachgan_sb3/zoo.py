@@ -14,6 +14,10 @@ has one for the env, rl-zoo3's own otherwise; an explicit ``--gym-packages``/``-
 wins. It also makes the evaluation env with a recipe's ``env_kwargs``: rl-zoo3 2.9 gives them to
 the training envs only (unless they are also on the command line), so an env whose observation
 depends on them breaks ``normalize``'s statistics sync with a broadcast error.
+
+Importing rl-zoo3 patches Gymnasium's ``TimeLimit`` for the whole process (its ``info`` gets a
+``"TimeLimit.truncated"`` key): this module imports it only when a command runs, and
+:func:`register` is for a process that runs rl-zoo3 anyway.
 """
 
 from __future__ import annotations

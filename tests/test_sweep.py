@@ -1,6 +1,5 @@
 """The sweep runner: the same results serial or on Ray, kept runs, retried workers, Ctrl-C."""
 
-import _thread
 import json
 import os
 import signal
@@ -118,7 +117,8 @@ def test_ctrl_c_in_a_ray_sweep_cancels_the_rest_and_keeps_the_finished(tmp_path)
     def interrupt_after_the_first() -> None:
         while not (out / "runs" / "quick.json").exists():
             time.sleep(0.05)
-        _thread.interrupt_main()
+        time.sleep(1.0)  # the sweep waiting on the other runs
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C
 
     threading.Thread(target=interrupt_after_the_first, daemon=True).start()
     start = time.perf_counter()

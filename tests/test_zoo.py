@@ -1,5 +1,6 @@
 """The rl-zoo3 entry point and the recipe files it shares with the library and benchmarks."""
 
+import importlib.util
 import subprocess
 import sys
 
@@ -12,7 +13,10 @@ from coachgan_sb3.coachgan.tennis.expert import PPO_KWARGS, TennisValidation, tr
 from coachgan_sb3.hyperparams import HYPERPARAMS_DIR, LinearSchedule, model_kwargs, recipe
 from coachgan_sb3.zoo import zoo_arguments
 
-pytest.importorskip("rl_zoo3")  # the test extra installs it
+# The test extra installs rl-zoo3. Not imported here: importing it patches Gymnasium's TimeLimit
+# (a "TimeLimit.truncated" info key) for the whole test session; the zoo runs in subprocesses.
+if importlib.util.find_spec("rl_zoo3") is None:
+    pytest.skip("rl-zoo3 is not installed", allow_module_level=True)
 
 
 def zoo(tmp_path, *args: str) -> None:
