@@ -4,7 +4,7 @@ step, for one or more checkouts of the code in the same run, and a profile of it
 Each measurement is a fresh process (torch on one thread) running the code of one checkout
 (``--code LABEL=DIR``: ``PYTHONPATH=DIR``, e.g. a ``git worktree`` of an older commit; default:
 this checkout, labelled ``now``), with that checkout's ``mbddpg_setup.make_model`` settings (the
-matched ``COMMON`` ones, ``MBDDPG_KWARGS`` and the env's changes). A measurement: learn
+matched ones and ModelBasedDDPG's own, from the env's recipe). A measurement: learn
 ``learning_starts`` + ``--settle`` steps untimed (the models' warm-up updates included), then
 time ``--steps`` more env steps of ``learn`` (``seconds_per_step``), then one call of ``train``
 making ``--updates`` gradient steps on the filled buffer (``seconds_per_update``: one gradient

@@ -2,8 +2,12 @@
 :mod:`benchmarks.mbddpg_unity_reacher`, :mod:`benchmarks.mbddpg_diagnostics`): the benchmark
 envs, the settings every algorithm gets, ModelBasedDDPG's own, and the models built from them.
 
-To add an environment, add an ``EnvConfig`` to ``ENVS``; the studies' ``--envs``/``--env`` then
-accept its name.
+The settings are ModelBasedDDPG's recipes, ``coachgan_sb3/hyperparams/mbddpg.yml`` (rl-zoo3's
+format, what ``python -m coachgan_sb3.zoo train --algo mbddpg`` trains with), one place for
+each: an env's entry gives every algorithm its :data:`SHARED_KEYS`, the actor/critic sizes and
+the Gaussian action noise, and DDPG and TD3 one gradient step per env step; the rest of the
+entry is ModelBasedDDPG's own. To add an environment, add its recipe there and an
+:func:`env_config` to ``ENVS`` here; the studies' ``--envs``/``--env`` then accept its name.
 """
 
 from __future__ import annotations
@@ -20,7 +24,12 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 import coachgan_envs  # noqa: F401  (registers this package's ids)
+from coachgan_sb3.hyperparams import model_kwargs, recipe
 from coachgan_sb3.mbddpg import ModelBasedDDPG
+
+#: The settings of a recipe that every algorithm of the comparison gets (with the actor/critic
+#: ``net_arch`` of its ``policy_kwargs`` and its ``noise_std``).
+SHARED_KEYS = ("learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma")
 
 
 @dataclass(frozen=True)
@@ -33,58 +42,46 @@ class EnvConfig:
     action_noise_std: float = 0.1
     make_kwargs: dict[str, Any] = field(default_factory=dict)  # for gym.make
     gym_id: str | None = None  # the registered id, where the benchmark's name is not it
-    mbddpg: dict[str, Any] = field(default_factory=dict)  # this env's MBDDPG_KWARGS changes
+    mbddpg: dict[str, Any] = field(default_factory=dict)  # ModelBasedDDPG's own settings
 
 
-COMMON = dict(
-    learning_rate=1e-3,
-    buffer_size=200_000,
-    learning_starts=300,
-    batch_size=256,
-    tau=0.005,
-    train_freq=1,
-    gradient_steps=1,
-    policy_kwargs=dict(net_arch=[400, 300]),
-)
+def env_config(gym_id: str, threshold: float) -> EnvConfig:
+    """The benchmark env ``gym_id`` with ``threshold``, its settings from its recipe: the
+    budget (``n_timesteps``), the env's arguments (``env_kwargs``), what every algorithm gets
+    and ModelBasedDDPG's own settings."""
+    entry = recipe("mbddpg", gym_id)
+    if entry.get("noise_type") != "normal":
+        raise ValueError(f"mbddpg.yml's {gym_id}: the benchmark's noise is 'normal'")
+    own = model_kwargs(entry)  # every constructor argument of the recipe
+    policy_kwargs = own.pop("policy_kwargs", {})
+    # The matched ones: one update per env step, the recipe's actor/critic sizes
+    common = {k: own.pop(k) for k in SHARED_KEYS if k in own}
+    common.update(train_freq=own.pop("train_freq", 1), gradient_steps=1)
+    common["policy_kwargs"] = {"net_arch": policy_kwargs.pop("net_arch")}
+    if policy_kwargs:  # the model networks' sizes
+        own["policy_kwargs"] = policy_kwargs
+    return EnvConfig(
+        threshold=threshold,
+        steps=entry["n_timesteps"],
+        common=common,
+        action_noise_std=entry["noise_std"],
+        make_kwargs=entry.get("env_kwargs", {}),
+        gym_id=gym_id,
+        mbddpg=own,
+    )
 
-# On the reachers: one actor-critic update per env step, the models updated at each, and the
-# critic's target corrected to the actor's action (without it V does not follow the actor's
-# returns and ModelBasedDDPG never reaches -5; see RESULTS.md)
-REACHER_MBDDPG: dict[str, Any] = dict(gradient_steps=1, model_train_freq=1, policy_correction=True)
 
 ENVS: dict[str, EnvConfig] = {
-    # rl-baselines3-zoo's Pendulum settings (gamma 0.98, noise 0.1), with a shorter warm-up
-    "Pendulum-v1": EnvConfig(threshold=-200.0, steps=20_000, common=dict(COMMON, gamma=0.98)),
-    "Reacher-v5": EnvConfig(
-        threshold=-5.0, steps=50_000, common=dict(COMMON, gamma=0.98), mbddpg=REACHER_MBDDPG
-    ),
+    "Pendulum-v1": env_config("Pendulum-v1", threshold=-200.0),
+    "Reacher-v5": env_config("Reacher-v5", threshold=-5.0),
     # This package's reacher with two links is Reacher-v5 (bit for bit); with three it has the
     # same reward and 0.2 m of arm, one more joint to coordinate and one more torque to pay for.
-    "PlanarReacher-v0-3links": EnvConfig(
-        threshold=-5.0,
-        steps=50_000,
-        common=dict(COMMON, gamma=0.98),
-        make_kwargs=dict(n_links=3),
-        gym_id="PlanarReacher-v0",
-        mbddpg=REACHER_MBDDPG,
-    ),
+    "PlanarReacher-v0-3links": env_config("PlanarReacher-v0", threshold=-5.0),
     # A balance task that ends by true terminations (the pole past 0.2 rad; 1000-step limit):
     # the termination model's env. SB3's DDPG with its defaults and noise 0.1 reaches a mean
     # return of 950 in about 9000 steps (issue 15).
-    "InvertedPendulum-v5": EnvConfig(threshold=950.0, steps=20_000, common=dict(COMMON)),
+    "InvertedPendulum-v5": env_config("InvertedPendulum-v5", threshold=950.0),
 }
-
-# ModelBasedDDPG's own settings, tuned on Pendulum-v1 (seeds 0, 1): two actor-critic updates per
-# env step, G/r/D_m updated every other env step, 300 model updates before the first actor
-# update. ``EnvConfig.mbddpg`` changes them per env.
-MBDDPG_KWARGS: dict[str, Any] = dict(
-    gradient_steps=2,
-    model_train_freq=4,
-    model_warmup_steps=300,
-    adversarial_weight=0.1,
-    transition_critic_steps=1,
-    policy_kwargs=dict(model_net_arch=[128, 128]),
-)
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
     "ModelBasedDDPG": ModelBasedDDPG,
@@ -106,10 +103,10 @@ def algorithm_kwargs(
     return kwargs
 
 
-def mbddpg_settings(env_changes: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """ModelBasedDDPG's settings on an env: ``MBDDPG_KWARGS``, the env's changes
-    (``EnvConfig.mbddpg``), then ``overrides`` (``--mbddpg-kwargs``)."""
-    return {**MBDDPG_KWARGS, **env_changes, **overrides}
+def mbddpg_settings(env_settings: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """ModelBasedDDPG's settings on an env: its own (``EnvConfig.mbddpg``), then ``overrides``
+    (``--mbddpg-kwargs``)."""
+    return {**copy.deepcopy(env_settings), **overrides}
 
 
 def make_env(env_id: str, seed: int) -> VecEnv:

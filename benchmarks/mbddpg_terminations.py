@@ -1,8 +1,8 @@
 """ModelBasedDDPG with and without its termination model, side by side, on an env that ends by
 true terminations: steps to the threshold, and the bias of the model's return at terminal states.
 
-Both arms get the benchmark's settings (:mod:`benchmarks.mbddpg_setup`: the matched ``COMMON``
-ones, ``MBDDPG_KWARGS`` and the env's changes) and differ only in ``termination_model``. Every
+Both arms get the benchmark's settings (:mod:`benchmarks.mbddpg_setup`: the matched ones and
+ModelBasedDDPG's own, from the env's recipe) and differ only in ``termination_model``. Every
 ``--eval-freq`` env steps a run records the mean return of ``--eval-episodes`` deterministic
 episodes and, on the replay buffer's last ``--probe`` transitions that ended by a true
 termination (``dones`` without the time-limit truncations) and on as many others drawn at
@@ -15,7 +15,9 @@ gamma * V(G(s, a)), the value of a state the episode never goes on from.
 Writes ``OUT/results.json``: ``{"command", "settings", "machine", "summary": {arm:
 {"steps_to_threshold": [per seed, null if never], "median_steps"}}, "runs": {arm: [per seed:
 {"seed", "steps_to_threshold", "seconds", "curve": [{"step", "return", "bias_terminal",
-"bias_other", "p_terminal", "p_other"}, ...]}]}}`` and prints a table.
+"bias_other", "p_terminal", "p_other"}, ...]}]}}`` and prints a table. The (seed, arm) runs are
+a sweep (:mod:`benchmarks.sweep`: side by side as Ray tasks, or ``--serial``), each kept in
+``OUT/runs/`` as it finishes.
 
 Smoke run:  python -m benchmarks.mbddpg_terminations --seeds 0 --steps 2000 --eval-freq 1000
 Study:      python -m benchmarks.mbddpg_terminations --env InvertedPendulum-v5 --seeds 0 1 2 \\
@@ -42,6 +44,7 @@ from benchmarks.harness import (
     write_json,
 )
 from benchmarks.mbddpg_setup import ENVS, make_env, make_model
+from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 ARMS = {"termination model": True, "no termination model": False}
@@ -132,21 +135,32 @@ class TerminationProbe(BaseCallback):
         return not (self.stop and mean_return >= self.threshold)
 
 
-def run(args: Any, seed: int, termination_model: bool) -> dict[str, Any]:
-    overrides = {**args.mbddpg_kwargs, "termination_model": termination_model}
-    model = make_model(args.env, "ModelBasedDDPG", seed, {}, overrides)
-    threshold = ENVS[args.env].threshold
+def run(
+    env: str,
+    seed: int,
+    termination_model: bool,
+    steps: int,
+    eval_freq: int,
+    eval_episodes: int,
+    probe: int,
+    stop_at_threshold: bool,
+    mbddpg_kwargs: dict[str, Any],
+) -> dict[str, Any]:
+    """One (seed, arm) run of the sweep: its steps to the threshold, seconds and curve."""
+    overrides = {**mbddpg_kwargs, "termination_model": termination_model}
+    model = make_model(env, "ModelBasedDDPG", seed, {}, overrides)
+    threshold = ENVS[env].threshold
     probe = TerminationProbe(
-        make_env(args.env, seed + 10_000),
-        args.eval_freq,
-        args.eval_episodes,
-        args.probe,
+        make_env(env, seed + 10_000),
+        eval_freq,
+        eval_episodes,
+        probe,
         threshold,
-        args.stop_at_threshold,
+        stop_at_threshold,
         seed,
     )
     start = time.perf_counter()
-    model.learn(args.steps, callback=probe)
+    model.learn(steps, callback=probe)
     reached = [p["step"] for p in probe.curve if p["return"] >= threshold]
     return {
         "seed": seed,
@@ -182,33 +196,45 @@ def main() -> None:
     add_kwargs_option(
         parser, "--mbddpg-kwargs", help="JSON overriding ModelBasedDDPG's settings (both arms)"
     )
-    parser.add_argument("--out", type=Path, help="directory for results.json")
+    parser.add_argument("--out", type=Path, help="directory for results.json and the runs")
+    add_sweep_options(parser)
     args = parser.parse_args()
     args.steps = args.steps or ENVS[args.env].steps
 
     torch.set_num_threads(1)
+    grid = [
+        Run(
+            f"{arm.replace(' ', '_')}/seed{seed}",
+            run,
+            dict(
+                env=args.env,
+                seed=seed,
+                termination_model=flag,
+                steps=args.steps,
+                eval_freq=args.eval_freq,
+                eval_episodes=args.eval_episodes,
+                probe=args.probe,
+                stop_at_threshold=args.stop_at_threshold,
+                mbddpg_kwargs=args.mbddpg_kwargs,
+            ),
+        )
+        for seed in args.seeds
+        for arm, flag in ARMS.items()
+    ]
+    finished = run_grid(grid, args.out, SweepOptions.from_args(args))
     runs: dict[str, list[dict[str, Any]]] = {arm: [] for arm in ARMS}
-    # Seeds outside, arms inside: a run cut short still has both arms on the seeds it finished
-    for seed in args.seeds:
-        for arm, flag in ARMS.items():
-            print(f"{args.env} seed {seed}, {arm}:", flush=True)
-            out = run(args, seed, flag)
-            runs[arm].append(out)
-            print(
-                f"  threshold at {out['steps_to_threshold']}, {out['seconds']:.0f} s",
-                flush=True,
-            )
-            if args.out:
-                payload = {
-                    "command": command_line(),
-                    "settings": {
-                        k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()
-                    },
-                    "machine": machine(),
-                    "summary": summarize(runs),
-                    "runs": runs,
-                }
-                write_json(args.out / "results.json", payload)
+    for one in grid:
+        arm = next(a for a, flag in ARMS.items() if flag == one.kwargs["termination_model"])
+        runs[arm].append(finished[one.name])
+    if args.out:
+        payload = {
+            "command": command_line(),
+            "settings": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
+            "machine": machine(),
+            "summary": summarize(runs),
+            "runs": runs,
+        }
+        write_json(args.out / "results.json", payload)
 
     def last(per_seed: list[dict[str, Any]], key: str) -> str:
         values = [r["curve"][-1][key] for r in per_seed if r["curve"]]

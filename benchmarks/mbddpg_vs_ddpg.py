@@ -4,7 +4,7 @@ Every algorithm gets the same learning rate, replay buffer, batch size, warm-up
 (``learning_starts``), discount, polyak coefficient, actor/critic sizes and Gaussian action noise
 (``EnvConfig.common`` in :mod:`benchmarks.mbddpg_setup`, overridable with ``--common-kwargs``).
 DDPG and TD3 make one gradient step per env step; ModelBasedDDPG its own number of them plus its
-model settings (``MBDDPG_KWARGS``, changed per env by ``EnvConfig.mbddpg``, overridable with
+model settings (``EnvConfig.mbddpg``, the rest of the env's recipe, overridable with
 ``--mbddpg-kwargs``), which the seconds-per-step ratio prices in. Each run is evaluated every
 ``--eval-freq`` env steps with deterministic actions; ``steps_to_threshold`` is the first
 evaluation step whose mean return reaches the env's threshold, ``seconds_per_step`` the training

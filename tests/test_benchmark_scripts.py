@@ -182,3 +182,27 @@ def test_transfer_diagnostics_split_the_misses_of_retrained_students(tmp_path):
     for row in rows.values():
         missed = round(40 * (1 - row["interception"]))
         assert row["link_first"] + row["no_contact"] == missed and np.isfinite(row["verdict"])
+
+
+def test_terminations_study_compares_the_arms_on_a_terminating_env(tmp_path):
+    results = run_benchmark(
+        "mbddpg_terminations", tmp_path, "--seeds", "0", "--steps", "600", "--eval-freq", "600",
+        "--eval-episodes", "1", "--probe", "64", "--serial",
+    )  # fmt: skip
+    runs = results["runs"]
+    assert set(runs) == {"termination model", "no termination model"}
+    [with_model], [without] = runs["termination model"], runs["no termination model"]
+    [point] = with_model["curve"]
+    # InvertedPendulum ends often while the policy is poor: the head has learnt to tell
+    assert point["p_terminal"] > 10 * point["p_other"]
+    assert without["curve"][0]["p_terminal"] == without["curve"][0]["p_other"] == 0.0
+    assert (tmp_path / "runs" / "termination_model" / "seed0.json").exists()
+
+
+def test_profile_times_mbddpg_against_ddpg(tmp_path):
+    results = run_benchmark(
+        "mbddpg_profile", tmp_path, "--envs", "Pendulum-v1", "--settle", "5", "--steps", "20",
+        "--updates", "10",
+    )  # fmt: skip
+    row = results["summary"]["Pendulum-v1"]["now"]
+    assert row["seconds_per_step"] > 0 and row["step_ratio"] > 0 and row["update_ratio"] > 0

@@ -5,6 +5,9 @@ import json
 
 from helpers import run_benchmark
 
+from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, algorithm_kwargs
+from coachgan_sb3.hyperparams import model_kwargs, recipe
+
 
 def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
     common = {
@@ -62,3 +65,22 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         log = tmp_path / "logs" / "PlanarReacher-v0-3links" / algo / "seed1" / "progress.csv"
         header = log.read_text().splitlines()[0].split(",")
         assert "eval/mean_reward" in header and "time/total_timesteps" in header
+
+
+def test_the_benchmark_settings_are_the_recipes_of_mbddpg_yml():
+    for name, config in ENVS.items():
+        entry = recipe("mbddpg", config.gym_id)
+        settings = {
+            algo: algorithm_kwargs(algo, config.common, config.mbddpg) for algo in ALGORITHMS
+        }
+        # ModelBasedDDPG trains with its recipe as rl-zoo3 does; the others share its matched part
+        assert settings["ModelBasedDDPG"] == model_kwargs(entry), name
+        for algo in ("DDPG", "TD3"):
+            assert settings[algo]["gradient_steps"] == 1
+            assert settings[algo]["policy_kwargs"] == {
+                "net_arch": entry["policy_kwargs"]["net_arch"]
+            }
+            for key in ("learning_rate", "batch_size", "learning_starts", "gamma", "tau"):
+                assert settings[algo][key] == entry[key], (name, key)
+        assert (config.steps, config.action_noise_std) == (entry["n_timesteps"], entry["noise_std"])
+        assert config.make_kwargs == entry.get("env_kwargs", {})

@@ -55,3 +55,26 @@ PlanarReacher-v0:
   <<: *reacher
   env_kwargs:
     n_links: 3
+
+# A balance task that ends by true terminations: the termination model's env (the settings of
+# Pendulum-v1 but its discount, SB3's default)
+InvertedPendulum-v5:
+  n_timesteps: 20000
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  buffer_size: 200000
+  learning_starts: 300
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  noise_type: normal
+  noise_std: 0.1
+  gradient_steps: 2
+  model_train_freq: 4
+  model_warmup_steps: 300
+  adversarial_weight: 0.1
+  transition_critic_steps: 1
+  policy_kwargs:
+    net_arch: [400, 300]
+    model_net_arch: [128, 128]
