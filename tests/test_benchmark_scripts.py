@@ -1,5 +1,6 @@
 """The study scripts run end to end on tiny settings and write what they promise."""
 
+import math
 import time
 
 import numpy as np
@@ -195,7 +196,7 @@ def test_terminations_study_compares_the_arms_on_a_terminating_env(tmp_path):
     [point] = with_model["curve"]
     # InvertedPendulum ends often while the policy is poor: the head has learnt to tell
     assert point["p_terminal"] > 10 * point["p_other"]
-    assert without["curve"][0]["p_terminal"] == without["curve"][0]["p_other"] == 0.0
+    assert math.isnan(without["curve"][0]["p_terminal"])  # no head, no probability
     assert (tmp_path / "runs" / "termination_model" / "seed0.json").exists()
 
 
