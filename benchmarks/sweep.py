@@ -30,7 +30,9 @@ import argparse
 import importlib.util
 import json
 import os
+import signal
 import socket
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future
@@ -304,9 +306,16 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
         )
     task = ray.remote(num_cpus=1, max_retries=options.retries)(_ray_task)
     pending = {task.remote(run.fn, {**run.kwargs, **run.untracked}): run for run in todo}
+    # Ctrl-C while Ray waits: noted by a handler of our own and raised between waits, where no
+    # library code in between can take the KeyboardInterrupt
+    interrupted = threading.Event()
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    if in_main_thread:  # signal handlers live there
+        previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     try:
         while pending:
-            # Back in Python every second, where Ctrl-C raises KeyboardInterrupt
+            if interrupted.is_set():
+                raise KeyboardInterrupt
             done, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
             if not done:
                 continue
@@ -314,6 +323,8 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
             result, seconds, where = ray.get(ref)
             yield run, _record(run, result, seconds, where)
     finally:
+        if in_main_thread:  # None: a handler not set from Python, such as the default
+            signal.signal(signal.SIGINT, previous or signal.default_int_handler)
         for ref in pending:
             ray.cancel(ref, force=True)
         if started_here:

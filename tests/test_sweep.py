@@ -127,6 +127,7 @@ def test_ctrl_c_in_a_ray_sweep_cancels_the_rest_and_keeps_the_finished(tmp_path)
     assert stopped.value.code == 130 and time.perf_counter() - start < 25
     assert [p.name for p in (out / "runs").glob("**/*.json")] == ["quick.json"]
     assert not ray.is_initialized()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
 
 
 def test_the_benchmark_grid_gives_the_same_results_serial_and_on_ray(tmp_path):
