@@ -229,6 +229,8 @@ def _load_finished(run: Run, out: Path | None) -> dict[str, Any] | None:
         return None
     path = _run_file(out, run.name)
     record = json.loads(path.read_text())
+    if record.get("version") != RUN_FILE_VERSION:
+        raise ValueError(f"{path} is not a run file of this version ({RUN_FILE_VERSION})")
     # Compared as JSON, as they were written (tuples become lists)
     if record.get("kwargs") != json.loads(json.dumps(run.kwargs)):
         raise ValueError(

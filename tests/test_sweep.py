@@ -62,6 +62,9 @@ def test_a_kept_run_of_other_arguments_is_refused(tmp_path):
     run_grid(grid(marks, xs=(0,)), out, SweepOptions(serial=True))
     with pytest.raises(ValueError, match=r"x/0.*other arguments.*another --out"):
         run_grid(grid(marks, xs=(0,), seconds=0.5), out, SweepOptions(serial=True))
+    (out / "runs" / "x" / "0.json").write_text(json.dumps({"kwargs": {}}))
+    with pytest.raises(ValueError, match="not a run file of this version"):
+        run_grid(grid(marks, xs=(0,)), out, SweepOptions(serial=True))
 
 
 def test_ctrl_c_in_a_serial_sweep_keeps_the_finished_runs(tmp_path, capsys):
