@@ -123,6 +123,7 @@ def test_ctrl_c_in_a_ray_sweep_cancels_the_rest_and_keeps_the_finished(tmp_path)
         time.sleep(1.0)  # the sweep waiting on the other runs
         os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C
 
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN in a full test run, set by some library
     threading.Thread(target=interrupt_after_the_first, daemon=True).start()
     start = time.perf_counter()
     with pytest.raises(SystemExit) as stopped:
@@ -130,7 +131,7 @@ def test_ctrl_c_in_a_ray_sweep_cancels_the_rest_and_keeps_the_finished(tmp_path)
     assert stopped.value.code == 130 and time.perf_counter() - start < 25
     assert [p.name for p in (out / "runs").glob("**/*.json")] == ["quick.json"]
     assert not ray.is_initialized()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+    assert signal.getsignal(signal.SIGINT) == before  # given back
 
 
 def test_the_benchmark_grid_gives_the_same_results_serial_and_on_ray(tmp_path):
