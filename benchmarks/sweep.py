@@ -68,12 +68,17 @@ class Run:
         if not self.name or self.name.startswith("/") or ".." in self.name.split("/"):
             raise ValueError(f"Run name must be a relative file name, got {self.name!r}")
         try:
-            json.dumps({**self.kwargs, **self.untracked})
+            json.dumps(self.arguments)
         except (TypeError, ValueError) as err:
             raise ValueError(
                 f"Run {self.name!r}: kwargs must be JSON values (numbers, strings, lists, dicts), "
                 f"got {err}"
             ) from None
+
+    @property
+    def arguments(self) -> dict[str, Any]:
+        """What ``fn`` is called with: ``kwargs`` and ``untracked``."""
+        return {**self.kwargs, **self.untracked}
 
 
 def ray_available() -> bool:
@@ -225,9 +230,9 @@ def _run_file(out: Path, name: str) -> Path:
 
 
 def _load_finished(run: Run, out: Path | None) -> dict[str, Any] | None:
-    if out is None or not _run_file(out, run.name).exists():
+    path = None if out is None else _run_file(out, run.name)
+    if path is None or not path.exists():
         return None
-    path = _run_file(out, run.name)
     record = json.loads(path.read_text())
     if record.get("version") != RUN_FILE_VERSION:
         raise ValueError(f"{path} is not a run file of this version ({RUN_FILE_VERSION})")
@@ -269,7 +274,7 @@ def _where() -> dict[str, Any]:
 
 def _serial_runs(todo: Sequence[Run]) -> Iterator[tuple[Run, dict[str, Any]]]:
     for run in todo:
-        result, seconds = execute(run.fn, {**run.kwargs, **run.untracked})
+        result, seconds = execute(run.fn, run.arguments)
         yield run, _record(run, result, seconds, {**_where(), "ray_node": None})
 
 
@@ -307,7 +312,7 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
             _system_config={"worker_niceness": 0} if local else None,
         )
     task = ray.remote(num_cpus=1, max_retries=options.retries)(_ray_task)
-    pending = {task.remote(run.fn, {**run.kwargs, **run.untracked}): run for run in todo}
+    pending = {task.remote(run.fn, run.arguments): run for run in todo}
     # Ctrl-C while Ray waits: noted by a handler of our own and raised between waits, where no
     # library code in between can take the KeyboardInterrupt
     interrupted = threading.Event()

@@ -70,6 +70,9 @@ def make_tennis_vec_env(
 #: Seed of the validation launches of :func:`train_expert` (the transfer benchmark's held-out
 #: launches use another).
 VALIDATION_SEED = 2_024
+#: The recipe's validation (:class:`TennisValidation`, :func:`train_expert`): launches per
+#: evaluation, env steps between evaluations, and the interception that ends training.
+VALIDATION_LAUNCHES, VALIDATION_FREQ, TARGET_INTERCEPTION = 200, 50_000, 0.98
 
 
 def train_expert(
@@ -80,9 +83,9 @@ def train_expert(
     callback: BaseCallback | list[BaseCallback] | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
-    validation_launches: int = 200,
-    eval_freq: int = 50_000,
-    target_interception: float | None = 0.98,
+    validation_launches: int = VALIDATION_LAUNCHES,
+    eval_freq: int = VALIDATION_FREQ,
+    target_interception: float | None = TARGET_INTERCEPTION,
     env_kwargs: dict[str, Any] | None = None,
     **ppo_kwargs: Any,
 ) -> PPO:
@@ -195,9 +198,9 @@ class TennisValidation(KeepBestInterception):
 
     def __init__(
         self,
-        validation_launches: int = 200,
-        eval_freq: int = 50_000,
-        target: float | None = 0.98,
+        validation_launches: int = VALIDATION_LAUNCHES,
+        eval_freq: int = VALIDATION_FREQ,
+        target: float | None = TARGET_INTERCEPTION,
         verbose: int = 0,
     ) -> None:
         check_int("validation_launches", validation_launches, minimum=1)
