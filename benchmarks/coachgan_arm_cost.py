@@ -32,8 +32,9 @@ import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from benchmarks.figures import pyplot, save_figure
 from benchmarks.harness import add_out, print_table, study_parser, study_payload, write_json
 from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
-from coachgan_sb3 import AnalyticFK, CoachGANStudent, ConditionalWGANGP
+from coachgan_sb3 import AnalyticFK, CoachGANStudent
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.teacher import Teacher, load_teacher
 from coachgan_sb3.coachgan.tennis.evaluation import interception_score, play_policy
 from coachgan_sb3.coachgan.tennis.expert import (
     VALIDATION_SEED,
@@ -95,7 +96,7 @@ def ppo_from_scratch(
 
 
 def student_until(
-    teacher: ConditionalWGANGP,
+    teacher: Teacher,
     lengths: tuple[float, ...],
     steps: int,
     seed: int,
@@ -165,7 +166,7 @@ def main() -> None:
     parser.add_argument("--arms", nargs="+", choices=sorted(ARMS), default=list(ARMS))
     args = parser.parse_args()
     torch.set_num_threads(1)
-    teacher = ConditionalWGANGP.load(args.run / "teacher.pt")
+    teacher = load_teacher(args.run / "teacher.pt")
     held = LaunchRanges().sample(np.random.default_rng(HELD_OUT_SEED), args.held_out)
 
     rows = {}

@@ -40,7 +40,7 @@ the runs of a sweep (:mod:`benchmarks.sweep`: Ray tasks, or ``--serial``), each 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -62,7 +62,7 @@ from benchmarks.harness import (
     write_json,
 )
 from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
-from coachgan_sb3 import AnalyticFK, ConditionalWGANGP
+from coachgan_sb3 import AnalyticFK
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.reacher.evaluation import (
     disc_goals,
@@ -76,6 +76,7 @@ from coachgan_sb3.coachgan.reacher.expert import (
     VEC_NORMALIZE_KWARGS,
     train_expert,
 )
+from coachgan_sb3.coachgan.teacher import fit_teachers
 from coachgan_sb3.coachgan.transfer import teach_student
 
 EXPERT_LINKS = 2
@@ -99,6 +100,7 @@ class Preset:
     student_steps: int
     restarts: int
     screen_steps: int
+    teacher_members: int = 3
     held_out: int = 500
 
 
@@ -110,6 +112,7 @@ PRESETS = {
         student_steps=20,
         restarts=2,
         screen_steps=10,
+        teacher_members=2,
         held_out=20,
     ),
     "default": Preset(
@@ -160,11 +163,12 @@ def run_seed(seed: int, preset: dict, isv: str, out: str) -> dict:
     if len(conditions) < 2:
         raise SystemExit(f"the expert gave {len(conditions)} (goal, ISV) pairs: train it longer")
 
-    log(f"[seed {seed}] teacher: {preset.teacher_steps} steps on {len(conditions)} pairs")
-    teacher = ConditionalWGANGP(2, 2)
-    gen = torch.Generator().manual_seed(seed)
-    _, seconds["teacher"] = timed(
-        teacher.fit, conditions, fingertips, preset.teacher_steps, generator=gen
+    log(
+        f"[seed {seed}] teacher: {preset.teacher_members} x {preset.teacher_steps} steps on "
+        f"{len(conditions)} pairs"
+    )
+    teacher, seconds["teacher"] = timed(
+        fit_teachers, conditions, fingertips, preset.teacher_steps, preset.teacher_members, seed
     )
     extra["teacher_calibration"] = teacher.calibration
     # What a rerun needs to diagnose this seed (benchmarks.coachgan_reacher_diagnostics)
@@ -291,10 +295,15 @@ def main() -> None:
     add_seed_count(parser, default=1, help="how many seeds")
     add_preset(parser, PRESETS, default="default")
     parser.add_argument("--isv", choices=("final", "first"), default="final")
+    parser.add_argument(
+        "--teacher-members", type=int, help="override the preset's number of teacher starts"
+    )
     add_sweep_options(parser)
     args = parser.parse_args()
     torch.set_num_threads(1)
     preset = PRESETS[args.preset]
+    if args.teacher_members is not None:
+        preset = replace(preset, teacher_members=args.teacher_members)
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [

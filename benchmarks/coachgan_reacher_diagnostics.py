@@ -43,9 +43,10 @@ import torch
 import coachgan_envs  # noqa: F401  (registers the reachers)
 from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
-from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent, ConditionalWGANGP
+from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent
 from coachgan_sb3.coachgan.reacher.evaluation import disc_goals, score_student
 from coachgan_sb3.coachgan.student import SATURATION_BOUND
+from coachgan_sb3.coachgan.teacher import Teacher, load_teacher
 
 #: The study's held-out goals and student training (benchmarks.coachgan_reacher's defaults).
 HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 4000
@@ -54,7 +55,7 @@ VALIDATION_SEED = 99
 
 
 def diagnose(
-    teacher: ConditionalWGANGP,
+    teacher: Teacher,
     arm_kwargs: dict[str, Any],
     student_seed: int,
     steps: int,
@@ -123,7 +124,7 @@ def main() -> None:
     parser.add_argument("--saturation-penalty", type=float, default=1.0, help="CoachGANStudent's")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    teacher = ConditionalWGANGP.load(args.run / "teacher.pt")
+    teacher = load_teacher(args.run / "teacher.pt")
     disc = gym.make("PlanarReacher-v0").unwrapped.target_radius
     goals = disc_goals(np.random.default_rng(HELD_OUT_SEED), args.goals, radius=disc)
     arms = {f"{n} links": {"n_links": n} for n in args.links or ([] if args.arms else [3, 4])}

@@ -65,12 +65,12 @@ from coachgan_envs.tennis.interception import ball_paths
 from coachgan_sb3 import (
     AnalyticFK,
     CoachGANStudent,
-    ConditionalWGANGP,
     ISVChain,
     LearnedFK,
     ReboundPredictor,
 )
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
+from coachgan_sb3.coachgan.teacher import TeacherEnsemble, fit_teachers
 from coachgan_sb3.coachgan.tennis.evaluation import (
     fake_expert_poses,
     first_action_poses,
@@ -84,6 +84,8 @@ from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds, record_isv
 STUDENT_JOINTS = 5
 EXPERT_JOINTS = 4
 HELD_OUT_SEED = 12_345
+#: The rebound teacher's starts are seeded apart from the kinematic teacher's.
+REBOUND_TEACHER_SEED_OFFSET = 50
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,7 @@ class Preset:
     isv_episodes: int
     teacher_steps: int
     student_steps: int
+    teacher_members: int = 3
     held_out: int = 500
     baselines: bool = True
 
@@ -104,6 +107,7 @@ PRESETS = {
         isv_episodes=400,
         teacher_steps=20,
         student_steps=20,
+        teacher_members=2,
         held_out=50,
     ),
     # The README's main job: the full preset's expert (600k steps left seed 0 at 0.922), with
@@ -132,6 +136,12 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
         torch.manual_seed(torch_seed)
         result, seconds = timed(model.fit, *args, **kwargs)
     return model, result, seconds
+
+
+def in_worker(fn, *args, **kwargs):
+    """``timed(fn, *args, **kwargs)`` with torch on one thread, for a worker process."""
+    torch.set_num_threads(1)
+    return timed(fn, *args, **kwargs)
 
 
 def second_core() -> Executor:
@@ -226,22 +236,23 @@ def _run_seed(
 
     log(f"[seed {seed}] teachers: {preset.teacher_steps} steps each on {len(data)} contacts")
     with clock("teachers (the rebound teacher beside)"):
+        members = preset.teacher_members
         rebound_job = worker.submit(
-            fit_in_worker,
-            ConditionalWGANGP(5, 2, isv_transform=predictor),
-            seed + 1,
+            in_worker,
+            fit_teachers,
             rebounds.condition,
             rebounds.bat_position,
             preset.teacher_steps,
+            members,
+            seed + REBOUND_TEACHER_SEED_OFFSET,
+            isv_transform=predictor,
         )
-        torch.manual_seed(seed)
-        teacher = ConditionalWGANGP(5, 2)
-        _, seconds["teacher"] = timed(
-            teacher.fit, data.condition, data.bat_position, preset.teacher_steps
+        teacher, seconds["teacher"] = timed(
+            fit_teachers, data.condition, data.bat_position, preset.teacher_steps, members, seed
         )
         extra["teacher_calibration"] = teacher.calibration
         teacher.save(artifacts / "teacher.pt")
-        rebound_teacher, _, seconds["rebound_teacher"] = rebound_job.result()
+        rebound_teacher, seconds["rebound_teacher"] = rebound_job.result()
         rebound_teacher.save(artifacts / "rebound_teacher.pt")
         learned_fk, extra["learned_fk_error_m"], seconds["learned_fk"] = learned_fk_job.result()
 
@@ -354,12 +365,17 @@ def make_seed_figures(figs: dict, out: Path) -> None:
     """Figures 6-8 of the paper from one seed's teacher, expert and students."""
     plt = pyplot()
     teacher, held = figs["teacher"], figs["held"]
-    h = teacher.history
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(h["step"], h["critic_loss"], label="critic loss")
-    ax.plot(h["step"], h["generator_loss"], label="generator loss")
-    ax.plot(h["step"], h["wasserstein"], label="Wasserstein estimate")
-    ax.set_xlabel("generator step")
+    members = teacher.members if isinstance(teacher, TeacherEnsemble) else [teacher]
+    for k, member in enumerate(members):  # one line style per start of the teacher
+        h, style = member.history, ("-", "--", ":", "-.")[k % 4]
+        for key, label, colour in (
+            ("critic_loss", "critic loss", "C0"),
+            ("generator_loss", "generator loss", "C1"),
+            ("wasserstein", "Wasserstein estimate", "C2"),
+        ):
+            ax.plot(h["step"], h[key], style, color=colour, label=None if k else label)
+    ax.set_xlabel(f"generator step ({len(members)} teacher starts: one line style each)")
     ax.legend()
     ax.set_title("Teacher adversarial losses (cf. paper Fig. 6)")
     fig.tight_layout()
@@ -444,6 +460,9 @@ def main() -> None:
         "--baselines", action="store_true", help="also run the baselines (the full preset does)"
     )
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--teacher-members", type=int, help="override the preset's number of teacher starts"
+    )
     add_sweep_options(parser)
     args = parser.parse_args()
     start = time.perf_counter()
@@ -454,6 +473,7 @@ def main() -> None:
         preset,
         seeds=preset.seeds if args.seeds is None else args.seeds,
         baselines=preset.baselines or args.baselines,
+        teacher_members=args.teacher_members or preset.teacher_members,
     )
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + preset.seeds)

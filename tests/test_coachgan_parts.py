@@ -9,7 +9,15 @@ import torch
 
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
 from coachgan_envs.tennis.interception import ball_paths
-from coachgan_sb3.coachgan import AnalyticFK, ConditionalWGANGP, ISVChain, LearnedFK
+from coachgan_sb3.coachgan import (
+    AnalyticFK,
+    ConditionalWGANGP,
+    ISVChain,
+    LearnedFK,
+    TeacherEnsemble,
+    fit_teachers,
+    load_teacher,
+)
 from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor, free_flight_misses
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
@@ -68,6 +76,50 @@ def test_teacher_save_load_round_trip(toy_teacher, tmp_path):
         assert torch.equal(loaded.score(ct, xt), toy_teacher.score(ct, xt))
         assert torch.equal(loaded.generate(ct, z), toy_teacher.generate(ct, z))
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
+
+
+def test_an_ensemble_judges_by_its_members_mean_score_and_loads_back_exactly(tmp_path):
+    c, x = toy_pairs(600)
+    state = torch.random.get_rng_state()
+    kwargs = dict(n_steps=30, members=3, seed=4, hidden=(32, 32))
+    ensemble = fit_teachers(c, x, **kwargs)
+    assert torch.equal(torch.random.get_rng_state(), state)  # the caller's RNG is untouched
+    assert isinstance(ensemble, TeacherEnsemble) and len(ensemble.members) == 3 and ensemble.fitted
+    ct, xt = (
+        torch.as_tensor(c[:40], dtype=torch.float32),
+        torch.as_tensor(x[:40], dtype=torch.float32),
+    )
+    with torch.no_grad():
+        member_scores = torch.stack([m.score(ct, xt) for m in ensemble.members])
+        assert torch.allclose(ensemble.score(ct, xt), member_scores.mean(dim=0))
+        # The starts differ (else an ensemble is one teacher three times) ...
+        assert not torch.allclose(member_scores[0], member_scores[1])
+        z = torch.randn(40, 16)
+        assert torch.equal(ensemble.generate(ct, z), ensemble.members[0].generate(ct, z))
+    assert set(ensemble.calibration) == {"real", "uninformed", "fake"}
+    # ... and the same arguments give the same starts
+    again = fit_teachers(c, x, **kwargs)
+    with torch.no_grad():
+        assert torch.equal(again.score(ct, xt), ensemble.score(ct, xt))
+
+    loaded = load_teacher(ensemble.save(tmp_path / "ensemble.pt"))
+    with torch.no_grad():
+        assert torch.equal(loaded.score(ct, xt), ensemble.score(ct, xt))
+    single = fit_teachers(c, x, n_steps=5, members=1, hidden=(32, 32))
+    assert isinstance(single, ConditionalWGANGP)
+    assert isinstance(load_teacher(single.save(tmp_path / "single.pt")), ConditionalWGANGP)
+    save_module(AnalyticFK(ArmSpec.default(3)), tmp_path / "fk.pt")
+    with pytest.raises(ValueError, match="not a teacher"):
+        load_teacher(tmp_path / "fk.pt")
+
+
+def test_an_ensemble_refuses_members_that_judge_different_isv():
+    with pytest.raises(ValueError, match="one or more ConditionalWGANGP"):
+        TeacherEnsemble([])
+    with pytest.raises(ValueError, match="share condition_dim"):
+        TeacherEnsemble([ConditionalWGANGP(5, 2), ConditionalWGANGP(4, 2)])
+    with pytest.raises(ValueError, match="members must be"):
+        fit_teachers(*toy_pairs(10), n_steps=5, members=0)
 
 
 def test_averaged_critic_update_rule():

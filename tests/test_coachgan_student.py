@@ -24,6 +24,7 @@ from coachgan_sb3.coachgan import (
     LearnedFK,
     ReboundPredictor,
     TeacherTrainingCallback,
+    fit_teachers,
 )
 from coachgan_sb3.coachgan.student import SATURATION_BOUND
 from coachgan_sb3.coachgan.tennis.evaluation import interception_score, play_held_poses
@@ -115,6 +116,26 @@ def test_save_load_round_trip_gives_identical_predictions(teacher, tmp_path):
     loaded.set_env(student_env())
     loaded.learn(10, reset_num_timesteps=False)
     assert loaded.num_timesteps == 60
+
+
+def test_a_student_of_a_teacher_ensemble_learns_and_loads_with_it(tmp_path):
+    rng = np.random.default_rng(0)
+    arm = ArmSpec.default(4)
+    launches = LaunchRanges().sample(rng, 300)
+    poses, found = find_intercepting_poses(arm, launches, rng, points_per_path=3, restarts=1)
+    ensemble = fit_teachers(
+        launches[found], arm.tool_position(poses[found]), n_steps=40, members=2, hidden=(32, 32)
+    )
+    student = CoachGANStudent("MlpPolicy", student_env(), teacher=ensemble, seed=0)
+    before = student.verdict(launches[:64])
+    student.learn(150)
+    assert student.verdict(launches[:64]) > before
+    student.save(tmp_path / "student.zip")
+    loaded = CoachGANStudent.load(tmp_path / "student.zip")
+    c = torch.as_tensor(launches[:8], dtype=torch.float32)
+    assert torch.equal(loaded.teacher.score(c, c[:, :2]), ensemble.score(c, c[:, :2]))
+    with pytest.raises(TypeError, match="ConditionalWGANGP or a TeacherEnsemble"):
+        CoachGANStudent("MlpPolicy", student_env(), teacher=AnalyticFK(arm))
 
 
 def test_sb3_callbacks_and_progress_bar(teacher, tmp_path):

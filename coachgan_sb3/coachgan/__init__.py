@@ -19,7 +19,13 @@ planar reachers).
 from coachgan_sb3.coachgan.isv_maps import AnalyticFK, ISVChain, LearnedFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.coachgan.student import CoachGANStudent
-from coachgan_sb3.coachgan.teacher import ConditionalWGANGP, TeacherTrainingCallback
+from coachgan_sb3.coachgan.teacher import (
+    ConditionalWGANGP,
+    TeacherEnsemble,
+    TeacherTrainingCallback,
+    fit_teachers,
+    load_teacher,
+)
 from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor
 
 __all__ = [
@@ -30,5 +36,8 @@ __all__ = [
     "ISVChain",
     "LearnedFK",
     "ReboundPredictor",
+    "TeacherEnsemble",
     "TeacherTrainingCallback",
+    "fit_teachers",
+    "load_teacher",
 ]

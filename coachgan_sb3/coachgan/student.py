@@ -22,7 +22,7 @@ from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
 from coachgan_sb3.coachgan.isv_maps import AnalyticFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.coachgan.protocol import arm_env_description
-from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
+from coachgan_sb3.coachgan.teacher import ConditionalWGANGP, TeacherEnsemble
 from coachgan_sb3.nn import as_float_tensor, frozen
 from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
 
@@ -121,7 +121,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         self,
         policy: str | type[CoachGANPolicy],
         env: GymEnv | str | None,
-        teacher: ConditionalWGANGP | None = None,
+        teacher: ConditionalWGANGP | TeacherEnsemble | None = None,
         isv_map: nn.Module | str = "analytic",
         loss: str = "wgan",
         distance_warmup: int = 0,
@@ -144,8 +144,11 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             check_int(name, value)
         check_int("distance_warmup", distance_warmup, minimum=0)
         saturation_penalty = check_number("saturation_penalty", saturation_penalty, low=0.0)
-        if teacher is not None and not isinstance(teacher, ConditionalWGANGP):
-            raise TypeError(f"teacher must be a ConditionalWGANGP, got {type(teacher).__name__}")
+        if teacher is not None and not isinstance(teacher, ConditionalWGANGP | TeacherEnsemble):
+            raise TypeError(
+                "teacher must be a ConditionalWGANGP or a TeacherEnsemble, got "
+                f"{type(teacher).__name__}"
+            )
         if not (isinstance(isv_map, nn.Module) or isv_map == "analytic"):
             raise ValueError(f"isv_map must be a torch module or 'analytic', got {isv_map!r}")
         if env is None and _init_setup_model:

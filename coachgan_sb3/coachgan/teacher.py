@@ -487,3 +487,113 @@ class TeacherTrainingCallback(BaseCallback):
 
     def _on_training_end(self) -> None:
         self.train_teacher()
+
+
+class TeacherEnsemble(nn.Module):
+    """Several :class:`ConditionalWGANGP` teachers of the same ISV, fitted on the same expert
+    pairs from different initial weights, judging together: :meth:`score` is the mean of their
+    normalised scores (each 1 on expert ISV, 0 on uninformed guesses).
+
+    Why: where its data are thin, one critic's landscape is shaped by its initial weights as
+    much as by the data, and a student climbs whatever that start left. A reacher teacher fitted
+    on 1238 pairs scored a 6-link student's missed fingertips about as high as the goals (the
+    student reached 0.74 of the goals); the same pairs fitted from other weights gave 0.84. The
+    starts err in different places, so their mean keeps what they agree on: the data.
+
+    The fake expert (:meth:`generate`) and the ISV transform (:meth:`isv`) are the first
+    member's. It saves and loads like a single teacher (:meth:`save`, :func:`load_teacher`).
+
+    Args:
+        members: at least one teacher, all with the same ``condition_dim``, ``sample_dim``,
+            ``isv_dim`` and ``latent_dim``.
+    """
+
+    def __init__(self, members: Sequence[ConditionalWGANGP]) -> None:
+        super().__init__()
+        members = list(members)
+        if not members or not all(isinstance(m, ConditionalWGANGP) for m in members):
+            raise ValueError(f"members must be one or more ConditionalWGANGP, got {members!r}")
+        shapes = {(m.condition_dim, m.sample_dim, m.isv_dim, m.latent_dim) for m in members}
+        if len(shapes) > 1:
+            raise ValueError(
+                "members must share condition_dim, sample_dim, isv_dim and latent_dim, got "
+                f"{sorted(shapes)}"
+            )
+        self.members = nn.ModuleList(members)
+        first = members[0]
+        self.condition_dim, self.sample_dim = first.condition_dim, first.sample_dim
+        self.isv_dim, self.latent_dim = first.isv_dim, first.latent_dim
+
+    def get_config(self) -> dict[str, Any]:
+        return {"members": [module_spec(m) for m in self.members]}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> TeacherEnsemble:
+        return cls([build_module(spec) for spec in config["members"]])
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write every member's configuration and weights atomically, in one file."""
+        return save_module(self, path)
+
+    @property
+    def fitted(self) -> bool:
+        return all(bool(m.fitted) for m in self.members)
+
+    @property
+    def isv_transform(self) -> nn.Module | None:
+        return self.members[0].isv_transform
+
+    @property
+    def calibration(self) -> dict[str, float]:
+        """The members' :meth:`ConditionalWGANGP.calibrate` results, averaged."""
+        cals = [m.calibration for m in self.members]
+        return {key: float(np.mean([cal[key] for cal in cals])) for key in cals[0]}
+
+    def isv(self, c: torch.Tensor, samples: torch.Tensor) -> torch.Tensor:
+        return self.members[0].isv(c, samples)
+
+    def score(self, c: torch.Tensor, isv: torch.Tensor) -> torch.Tensor:
+        """The members' normalised scores of ISV ``isv``, averaged, shape ``(B,)``."""
+        return torch.stack([m.score(c, isv) for m in self.members]).mean(dim=0)
+
+    def generate(self, c: torch.Tensor, z: torch.Tensor | None = None) -> torch.Tensor:
+        """The first member's fake-expert samples."""
+        return self.members[0].generate(c, z)
+
+
+#: What judges a student: one teacher, or several judging together.
+Teacher = ConditionalWGANGP | TeacherEnsemble
+
+
+def fit_teachers(
+    conditions: np.ndarray,
+    samples: np.ndarray,
+    n_steps: int,
+    members: int = 3,
+    seed: int = 0,
+    **teacher_kwargs: Any,
+) -> Teacher:
+    """``members`` teachers fitted for ``n_steps`` steps each on the same expert pairs, from
+    initial weights and batches of seeds ``seed, seed + 1, ...``; one member is returned as a
+    plain :class:`ConditionalWGANGP`, several as a :class:`TeacherEnsemble`. The same arguments
+    give the same teachers. ``teacher_kwargs`` go to each member's constructor (a shared
+    ``isv_transform`` is fine: it is frozen)."""
+    check_int("members", members)
+    conditions, samples = np.asarray(conditions), np.asarray(samples)
+    fitted = []
+    with torch.random.fork_rng():  # the caller's random state is left as it was
+        for k in range(members):
+            torch.manual_seed(seed + k)  # initial weights
+            teacher = ConditionalWGANGP(conditions.shape[1], samples.shape[1], **teacher_kwargs)
+            gen = torch.Generator().manual_seed(seed + k)
+            teacher.fit(conditions, samples, n_steps, generator=gen)
+            fitted.append(teacher)
+    return fitted[0] if members == 1 else TeacherEnsemble(fitted)
+
+
+def load_teacher(path: str | os.PathLike[str]) -> Teacher:
+    """A teacher saved by :meth:`ConditionalWGANGP.save` or :meth:`TeacherEnsemble.save`."""
+    module = load_module(path)
+    if not isinstance(module, ConditionalWGANGP | TeacherEnsemble):
+        raise ValueError(f"{path} holds a {type(module).__name__}, not a teacher")
+    return module

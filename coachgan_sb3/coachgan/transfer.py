@@ -23,7 +23,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from torch import nn
 
@@ -32,7 +31,7 @@ from coachgan_envs.datasets import minari_last_infos
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.student import CoachGANStudent
-from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
+from coachgan_sb3.coachgan.teacher import Teacher, fit_teachers
 
 #: Offset of the seed of the validation conditions of :func:`teach_student` from its seed.
 VALIDATION_SEED_OFFSET = 10_000
@@ -210,23 +209,23 @@ def fit_teacher(
     columns: Sequence[str] | None = None,
     n_steps: int = 1500,
     seed: int = 0,
+    members: int = 3,
     **teacher_kwargs: Any,
-) -> ConditionalWGANGP:
-    """A :class:`ConditionalWGANGP` teacher fitted for ``n_steps`` generator steps on the ISV
-    ``columns`` of ``samples`` (all of them if ``None``); ``teacher_kwargs`` go to its
-    constructor. Seeded by ``seed``: the same samples give the same teacher."""
+) -> Teacher:
+    """A teacher fitted for ``n_steps`` generator steps on the ISV ``columns`` of ``samples``
+    (all of them if ``None``): ``members`` :class:`ConditionalWGANGP` starts judging together
+    (a :class:`TeacherEnsemble`; one start, ``members=1``, is a plain ``ConditionalWGANGP``),
+    by :func:`~coachgan_sb3.coachgan.teacher.fit_teachers`. ``teacher_kwargs`` go to each
+    start's constructor. Seeded by ``seed``: the same samples give the same teacher."""
     isv = samples.isv(columns)
     if len(samples) < 2:
         raise ValueError(f"a teacher needs at least 2 recorded episodes, got {len(samples)}")
-    torch.manual_seed(seed)  # the teacher's initial weights
-    teacher = ConditionalWGANGP(samples.condition.shape[1], isv.shape[1], **teacher_kwargs)
-    teacher.fit(samples.condition, isv, n_steps=n_steps)
-    return teacher
+    return fit_teachers(samples.condition, isv, n_steps, members, seed, **teacher_kwargs)
 
 
 def teach_student(
     env: gym.Env,
-    teacher: ConditionalWGANGP,
+    teacher: Teacher,
     isv_map: nn.Module | str = "analytic",
     n_steps: int = 1500,
     seed: int = 0,

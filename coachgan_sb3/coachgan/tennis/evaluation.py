@@ -16,7 +16,7 @@ from coachgan_envs.tennis.court import Court
 from coachgan_envs.tennis.env import Tennis2DEnv
 from coachgan_envs.tennis.interception import check_interception
 from coachgan_envs.tennis.solver import solve_bat_pose
-from coachgan_sb3.coachgan.teacher import ConditionalWGANGP
+from coachgan_sb3.coachgan.teacher import Teacher
 
 
 def _resets(env: Tennis2DEnv, conditions: np.ndarray, seed: int | None, poses=None):
@@ -114,7 +114,7 @@ def score_held_poses(
 
 
 def fake_expert_poses(
-    teacher: ConditionalWGANGP, arm: ArmSpec, conditions: np.ndarray, seed: int
+    teacher: Teacher, arm: ArmSpec, conditions: np.ndarray, seed: int
 ) -> np.ndarray:
     """Poses of ``arm`` (the expert's) that put its bat where the teacher's fake expert
     generator says, for each launch (the best of 4 IK restarts): how well the generator alone
