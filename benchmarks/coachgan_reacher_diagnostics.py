@@ -21,8 +21,10 @@ For every (links, student seed) it reports:
   limit, folded, for the far goals).
 
 ``--links N ...`` names arms of N equal links, ``--arms NAME ...`` the study's arms (default
-``--links 3 4``). ``--distance-warmup N`` and ``--saturation-penalty W`` train the students
-with those ``CoachGANStudent`` arguments (W = 0: as before the penalty existed).
+``--links 3 4``). ``--member K`` judges by start K of the saved teacher ensemble alone (does one
+start mislead the students where the others do not?). ``--distance-warmup N`` and
+``--saturation-penalty W`` train the students with those ``CoachGANStudent`` arguments (W = 0:
+as before the penalty existed).
 
 Writes ``OUT/diagnostics.json``. Usage::
 
@@ -46,7 +48,7 @@ from benchmarks.harness import add_out, args_record, print_table, study_parser, 
 from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent
 from coachgan_sb3.coachgan.reacher.evaluation import disc_goals, score_student
 from coachgan_sb3.coachgan.student import SATURATION_BOUND
-from coachgan_sb3.coachgan.teacher import Teacher, load_teacher
+from coachgan_sb3.coachgan.teacher import Teacher, TeacherEnsemble, load_teacher
 
 #: The study's held-out goals and student training (benchmarks.coachgan_reacher's defaults).
 HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 4000
@@ -122,9 +124,17 @@ def main() -> None:
         "--distance-warmup", type=int, default=0, help="CoachGANStudent's distance_warmup"
     )
     parser.add_argument("--saturation-penalty", type=float, default=1.0, help="CoachGANStudent's")
+    parser.add_argument(
+        "--member", type=int, help="judge by this start of a teacher ensemble alone (from 0)"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     teacher = load_teacher(args.run / "teacher.pt")
+    if args.member is not None:
+        members = teacher.members if isinstance(teacher, TeacherEnsemble) else [teacher]
+        if not 0 <= args.member < len(members):
+            parser.error(f"--member must be in [0, {len(members) - 1}] for this teacher")
+        teacher = members[args.member]
     disc = gym.make("PlanarReacher-v0").unwrapped.target_radius
     goals = disc_goals(np.random.default_rng(HELD_OUT_SEED), args.goals, radius=disc)
     arms = {f"{n} links": {"n_links": n} for n in args.links or ([] if args.arms else [3, 4])}

@@ -13,7 +13,7 @@ from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
-from coachgan_sb3.coachgan import CoachGANStudent, ConditionalWGANGP
+from coachgan_sb3.coachgan import CoachGANStudent, ConditionalWGANGP, fit_teachers
 
 MODELS = (
     "expert",
@@ -93,6 +93,33 @@ def test_coachgan_reacher_diagnostics_reads_a_saved_teacher(tmp_path):
         assert 0 <= row["missed"] <= 30 and 0.0 <= row["success"] <= 1.0
         assert np.isfinite(row["verdict"]) and row["fake_expert_gap_m"] > 0.0
         assert 0.0 <= row["saturated_missed"] <= 1.0
+
+
+def test_reacher_diagnostics_judge_by_one_start_of_an_ensemble(tmp_path):
+    goals = np.random.default_rng(0).uniform(-0.14, 0.14, size=(400, 2))
+    ensemble = fit_teachers(goals, goals, n_steps=30, members=2, hidden=(16,))
+    ensemble.save(tmp_path / "ensemble" / "teacher.pt")
+    ensemble.members[1].save(tmp_path / "alone" / "teacher.pt")
+    args = ["--links", "3", "--student-seeds", "0", "--steps", "20", "--goals", "30"]
+    diagnostics = "coachgan_reacher_diagnostics"
+    rows = {
+        name: run_benchmark(
+            diagnostics,
+            tmp_path / name,
+            "--run",
+            str(tmp_path / run),
+            *args,
+            *member,
+            result="diagnostics.json",
+        )["students"]
+        for name, run, member in (
+            ("both", "ensemble", []),
+            ("member1", "ensemble", ["--member", "1"]),
+            ("alone", "alone", []),
+        )
+    }
+    assert rows["member1"] == rows["alone"]  # --member 1 is that start, judging alone
+    assert rows["both"] != rows["alone"]
 
 
 class _HoldPose:
