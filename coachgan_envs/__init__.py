@@ -7,11 +7,13 @@ reads an id's (or an env's) episode length back.
 """
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.arm3d import Arm3DSpec
 from coachgan_envs.registration import max_episode_steps, register_envs
 from coachgan_envs.tennis.court import CONDITION_NAMES, Court, LaunchRanges
 from coachgan_envs.tennis.env import Tennis2DEnv, condition_from_observation
 
 __all__ = [
+    "Arm3DSpec",
     "ArmSpec",
     "CONDITION_NAMES",
     "Court",

@@ -16,7 +16,7 @@ What is specific to a task sits beside it, in modules named after the same stage
 planar reachers).
 """
 
-from coachgan_sb3.coachgan.isv_maps import AnalyticFK, ISVChain, LearnedFK
+from coachgan_sb3.coachgan.isv_maps import AnalyticFK, AnalyticFK3D, ISVChain, LearnedFK
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.coachgan.student import CoachGANStudent
 from coachgan_sb3.coachgan.teacher import (
@@ -30,6 +30,7 @@ from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor
 
 __all__ = [
     "AnalyticFK",
+    "AnalyticFK3D",
     "CoachGANPolicy",
     "CoachGANStudent",
     "ConditionalWGANGP",

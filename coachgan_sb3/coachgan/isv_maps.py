@@ -4,7 +4,8 @@ The three configurations of the CoachGAN paper, section 4.2:
 
 1. :class:`AnalyticFK` (actual kinematics): the tool centre (Tennis2D's bat position) or
    another point of the arm (a reacher's fingertip: the tool tip) from the arm's own forward
-   kinematics, no trainable parameters.
+   kinematics, no trainable parameters; :class:`AnalyticFK3D` is the same for the 3D arms of
+   :class:`~coachgan_envs.arm3d.Arm3DSpec`.
 2. :class:`LearnedFK` (approximated kinematics): an MLP fitted to the arm's forward kinematics on
    random poses, without any task interaction.
 3. ball rebound speed: a task model of ``(condition, point)`` behind a kinematics map
@@ -26,6 +27,7 @@ import torch
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.arm3d import Arm3DSpec, quat_to_matrix
 from coachgan_sb3.nn import Standardizer, fit_regression, mlp
 from coachgan_sb3.serialization import build_module, module_spec
 
@@ -84,6 +86,81 @@ class AnalyticFK(nn.Module):
         units = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1)
         effector = base + (units * lengths[:, None]).sum(dim=-2)
         return effector + self.tool_fraction * self.arm.tool_length * units[..., -1, :]
+
+
+class AnalyticFK3D(nn.Module):
+    """The tool point of a 3D ``arm`` for joint angles ``q``:
+    :meth:`Arm3DSpec.forward_kinematics <coachgan_envs.arm3d.Arm3DSpec.forward_kinematics>` in
+    torch, differentiable and batched (any batch shape), in the dtype of ``q``.
+
+    Called as ``fk(condition, q)`` like :class:`AnalyticFK` (the condition is ignored); returns
+    ``B + (3,)`` tool positions for ``q`` of shape ``B + (n_joints,)``. No trainable parameters.
+
+    Args:
+        arm: the arm's geometry.
+    """
+
+    def __init__(self, arm: Arm3DSpec) -> None:
+        super().__init__()
+        if not isinstance(arm, Arm3DSpec):
+            raise ValueError(f"arm must be an Arm3DSpec, got {type(arm).__name__}")
+        self.arm = arm
+        # K @ u == cross(axis, u): the columns of K are cross(axis, e_j).
+        axes = np.array(arm.axes)
+        skews = np.swapaxes(np.cross(axes[:, None, :], np.eye(3)), -1, -2)
+        buffers = {
+            "offsets": np.array(arm.offsets),
+            "rotations": quat_to_matrix(arm.rotations),
+            "anchors": np.array(arm.anchors),
+            "skews": skews,
+            "skews2": skews @ skews,
+            "base_position": np.array(arm.base_position),
+            "base_rotation": quat_to_matrix(arm.base_rotation),
+            "tool_offset": np.array(arm.tool_offset),
+            "tool_rotation": quat_to_matrix(arm.tool_rotation),
+        }
+        for name, value in buffers.items():
+            self.register_buffer(name, torch.tensor(value, dtype=torch.float64))
+
+    def get_config(self) -> dict[str, Any]:
+        return {"arm": self.arm.to_dict()}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> AnalyticFK3D:
+        return cls(Arm3DSpec.from_dict(config["arm"]))
+
+    def kinematics(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Joint anchors ``B + (n_joints, 3)``, tool point ``B + (3,)`` and tool frame
+        ``B + (3, 3)`` for poses ``q`` of shape ``B + (n_joints,)``."""
+        n = self.arm.n_joints
+        if q.ndim == 0 or q.shape[-1] != n:
+            raise ValueError(
+                f"q must have shape (..., {n}) for a {n}-joint arm, got {tuple(q.shape)}"
+            )
+        b = {name: buf.to(dtype=q.dtype, device=q.device) for name, buf in self.named_buffers()}
+        batch = q.shape[:-1]
+        sin, one_minus_cos = torch.sin(q)[..., None, None], (1.0 - torch.cos(q))[..., None, None]
+        eye = torch.eye(3, dtype=q.dtype, device=q.device)
+        pos = b["base_position"].expand(*batch, 3)
+        rot = b["base_rotation"].expand(*batch, 3, 3)
+        joints = []
+        for k in range(n):
+            pos = pos + rot @ b["offsets"][k]
+            rot = rot @ b["rotations"][k]
+            anchor = pos + rot @ b["anchors"][k]
+            joints.append(anchor)
+            turn = (
+                eye
+                + sin[..., k, :, :] * b["skews"][k]
+                + one_minus_cos[..., k, :, :] * b["skews2"][k]
+            )
+            rot = rot @ turn
+            pos = anchor - rot @ b["anchors"][k]
+        tool = pos + rot @ b["tool_offset"]
+        return torch.stack(joints, dim=-2), tool, rot @ b["tool_rotation"]
+
+    def forward(self, condition: torch.Tensor | None, q: torch.Tensor) -> torch.Tensor:
+        return self.kinematics(q)[1]
 
 
 class LearnedFK(nn.Module):
