@@ -1,9 +1,9 @@
 """Gymnasium environments of the coachgan project (no torch import here).
 
-Importing this package registers ``Tennis2D-v0``, ``PlanarReacher-v0``, ``PlanarReacherGoal-v0``
-and ``UnityReacher-v0``; ``gym.make("coachgan_envs:Tennis2D-v0")`` imports it on demand. The
-reachers' modules (and MuJoCo) load only when one of them is made. :func:`max_episode_steps`
-reads an id's (or an env's) episode length back.
+Importing this package registers ``Tennis2D-v0``, ``PlanarReacher-v0``, ``PlanarReacherGoal-v0``,
+``UnityReacher-v0`` and ``ArmReach3D-v0``; ``gym.make("coachgan_envs:Tennis2D-v0")`` imports it
+on demand. The reachers' modules (and MuJoCo) load only when one of them is made.
+:func:`max_episode_steps` reads an id's (or an env's) episode length back.
 """
 
 from coachgan_envs.arm import ArmSpec

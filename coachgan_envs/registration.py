@@ -17,6 +17,8 @@ ENVS = {
     "PlanarReacherGoal-v0": ("coachgan_envs.reacher.goal:PlanarReacherGoalEnv", 50),
     # 1000 steps like the Unity ML-Agents Reacher.
     "UnityReacher-v0": ("coachgan_envs.reacher.unity:UnityReacherEnv", 1000),
+    # 50 steps of 0.04 s like gymnasium-robotics' FetchReach-v4.
+    "ArmReach3D-v0": ("coachgan_envs.reacher.reach3d:ArmReach3DEnv", 50),
 }
 
 

@@ -7,8 +7,9 @@ observation. Any Gymnasium env with these attributes (on ``env.unwrapped``) host
 ==========================  ======================================================================
 attribute                   meaning
 ==========================  ======================================================================
-``arm``                     the :class:`~coachgan_envs.arm.ArmSpec` of the arm (joint limits,
-                            link lengths, tool), whose forward kinematics the ISV maps use
+``arm``                     the :class:`~coachgan_envs.arm.ArmSpec` of a planar arm, or the
+                            :class:`~coachgan_envs.arm3d.Arm3DSpec` of a 3D one (joint limits,
+                            links, tool), whose forward kinematics the ISV maps use
 ``control``                 ``"pose"``: an action is a target pose, the joint limits mapped to
                             ``[-1, 1]`` (:meth:`ArmSpec.normalize`), held by the env's servos
 ``condition_space``         a ``Box`` bounding the task condition ``c`` (a launch, a target)
@@ -19,7 +20,8 @@ attribute                   meaning
                             without it the env draws one from ``condition_space``
 ==========================  ======================================================================
 
-``Tennis2D-v0`` (in pose control) and ``PlanarReacher-v0`` (in pose control) implement it; see
+``Tennis2D-v0`` (in pose control), ``PlanarReacher-v0`` (in pose control) and ``ArmReach3D-v0``
+(a 3D arm) implement it; see
 ``examples/coachgan_custom_arm.py`` for an env written from scratch.
 """
 
@@ -33,6 +35,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.arm3d import Arm3DSpec
 
 #: The attributes :func:`arm_env_description` reads.
 ATTRIBUTES = ("arm", "control", "condition_space", "condition_slice")
@@ -42,7 +45,7 @@ ATTRIBUTES = ("arm", "control", "condition_space", "condition_slice")
 class ArmEnv(Protocol):
     """An env that can host a CoachGAN student (see the module docstring)."""
 
-    arm: ArmSpec
+    arm: ArmSpec | Arm3DSpec
     control: str
     condition_space: spaces.Box
     condition_slice: tuple[int, int]
@@ -59,7 +62,7 @@ class ArmEnv(Protocol):
 class ArmEnvDescription:
     """What a student reads from its env: the protocol's attributes, checked."""
 
-    arm: ArmSpec
+    arm: ArmSpec | Arm3DSpec
     control: str
     condition_space: spaces.Box
     condition_slice: tuple[int, int]
@@ -90,8 +93,9 @@ def arm_env_description(env: Any, control: str | None = "pose") -> ArmEnvDescrip
             "a CoachGAN student needs an arm env (coachgan_sb3.coachgan.protocol): the "
             "attributes arm (an ArmSpec), control ('pose'), condition_space (a Box) and "
             "condition_slice (where the condition sits in the observation), as "
-            "gym.make('Tennis2D-v0', control='pose') or gym.make('PlanarReacher-v0', "
-            f"control='pose') have them; this env has no {', '.join(missing)}"
+            "gym.make('Tennis2D-v0', control='pose'), gym.make('PlanarReacher-v0', "
+            "control='pose') or gym.make('ArmReach3D-v0') (its arm an Arm3DSpec) have them; "
+            f"this env has no {', '.join(missing)}"
         )
     arm, condition_space, location = (
         values["arm"],
@@ -100,8 +104,10 @@ def arm_env_description(env: Any, control: str | None = "pose") -> ArmEnvDescrip
     )
     if control is not None and values["control"] != control:
         raise ValueError(f"the env must use control={control!r}, got {values['control']!r}")
-    if not isinstance(arm, ArmSpec):
-        raise ValueError(f"the env's arm must be an ArmSpec, got {type(arm).__name__}")
+    if not isinstance(arm, ArmSpec | Arm3DSpec):
+        raise ValueError(
+            f"the env's arm must be an ArmSpec or an Arm3DSpec, got {type(arm).__name__}"
+        )
     if not (isinstance(condition_space, spaces.Box) and len(condition_space.shape) == 1):
         raise ValueError(f"the env's condition_space must be a flat Box, got {condition_space!r}")
     if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):

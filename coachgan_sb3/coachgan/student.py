@@ -17,9 +17,10 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize, is_vecenv_wra
 from torch import nn
 
 from coachgan_envs.arm import ArmSpec
+from coachgan_envs.arm3d import Arm3DSpec
 from coachgan_envs.checks import check_int, check_number
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
-from coachgan_sb3.coachgan.isv_maps import AnalyticFK
+from coachgan_sb3.coachgan.isv_maps import AnalyticFK, AnalyticFK3D
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.teacher import ConditionalWGANGP, TeacherEnsemble
@@ -36,8 +37,18 @@ SATURATION_BOUND = 2.5
 
 
 def _differences(ours: dict[str, Any], theirs: dict[str, Any]) -> str:
-    """``"key ours against theirs"`` for every entry that differs (two arms' ``to_dict()``)."""
-    return ", ".join(f"{k} {ours[k]} against {theirs[k]}" for k in ours if ours[k] != theirs[k])
+    """``"key ours against theirs"`` for every entry that differs (two arms' ``to_dict()``; a
+    key only one of them has, as a planar and a 3D arm, is ``None`` in the other)."""
+    keys = [*ours, *(k for k in theirs if k not in ours)]
+    return ", ".join(
+        f"{k} {ours.get(k)} against {theirs.get(k)}" for k in keys if ours.get(k) != theirs.get(k)
+    )
+
+
+def _arm_from_dict(config: dict[str, Any]) -> ArmSpec | Arm3DSpec:
+    """The arm of an ``arm_config``: an :class:`Arm3DSpec`'s ``to_dict()`` has ``offsets``, an
+    :class:`ArmSpec`'s has not."""
+    return Arm3DSpec.from_dict(config) if "offsets" in config else ArmSpec.from_dict(config)
 
 
 class CoachGANStudent(CheckedLoad, BaseAlgorithm):
@@ -51,7 +62,8 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     ``reset()`` into a pool before training.
 
     The env follows the arm-env protocol (:mod:`coachgan_sb3.coachgan.protocol`): ``arm``
-    (its :class:`~coachgan_envs.arm.ArmSpec`), ``control="pose"``, ``condition_space`` (a
+    (its :class:`~coachgan_envs.arm.ArmSpec`, or :class:`~coachgan_envs.arm3d.Arm3DSpec` for a
+    3D arm), ``control="pose"``, ``condition_space`` (a
     ``Box`` bounding the condition) and ``condition_slice`` (where the condition sits in its
     flat ``Box`` observation). A student learns for one arm: ``set_env`` and
     ``load(path, env=...)`` refuse an env whose arm or condition space differs from its own.
@@ -79,7 +91,9 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         isv_map: module ``(condition, joint_angles) -> isv`` matching the teacher's ISV, whose
             kinematics (:class:`~coachgan_sb3.coachgan.isv_maps.AnalyticFK`,
             :class:`~coachgan_sb3.coachgan.isv_maps.LearnedFK`) are of the env's arm, or
-            ``"analytic"`` for the analytic forward kinematics of the env's arm.
+            ``"analytic"`` for the analytic forward kinematics of the env's arm
+            (:class:`~coachgan_sb3.coachgan.isv_maps.AnalyticFK`'s tool centre for a planar arm,
+            :class:`~coachgan_sb3.coachgan.isv_maps.AnalyticFK3D`'s tool point for a 3D one).
         loss: ``"wgan"`` (default): the WGAN generator loss ``-S``, ``S`` the teacher's score
             normalised so that expert ISV score 1 on average and uninformed guesses 0;
             ``"normalized"``: paper eq. 3, ``mean((S - 1)^2)``; ``"distance"``: the alternative
@@ -266,7 +280,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
         self.set_random_seed(self.seed)
-        self.arm = ArmSpec.from_dict(self.arm_config)
+        self.arm = _arm_from_dict(self.arm_config)
         self.arm_config = self.arm.to_dict()  # in today's keys, for files saved with older ones
         limits = torch.as_tensor(self.arm.limits_array, dtype=torch.float32, device=self.device)
         self._q_low, self._q_half = limits[:, 0], (limits[:, 1] - limits[:, 0]) / 2
@@ -285,7 +299,12 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             self.teacher = build_module(self.teacher_spec)
         if isinstance(self.isv_map, str):
             spec = getattr(self, "isv_map_spec", None)
-            self.isv_map = build_module(spec) if spec else AnalyticFK(self.arm)
+            if spec:
+                self.isv_map = build_module(spec)
+            elif isinstance(self.arm, Arm3DSpec):
+                self.isv_map = AnalyticFK3D(self.arm)
+            else:
+                self.isv_map = AnalyticFK(self.arm)
         self.isv_map = self.isv_map.to(self.device).eval()
         self.isv_map_spec = module_spec(self.isv_map)
         if self.teacher is not None:
@@ -298,7 +317,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
         condition or ISV size than the student would show it."""
         for module in self.isv_map.modules():
             arm = getattr(module, "arm", None)
-            if isinstance(arm, ArmSpec) and arm.to_dict() != self.arm_config:
+            if isinstance(arm, ArmSpec | Arm3DSpec) and arm.to_dict() != self.arm_config:
                 raise ValueError(
                     f"isv_map's {type(module).__name__} is built for another arm than the env's: "
                     f"{_differences(arm.to_dict(), self.arm_config)}; build it from the env's "
