@@ -107,9 +107,53 @@ def _renamed_keywords(cls: type) -> type:
     return cls
 
 
+class JointPoses:
+    """Poses inside joint limits, for an arm class with ``limits_array`` (``(n_joints, 2)``
+    radians) and ``n_joints``: the normalised pose-control scale ``[-1, 1]`` and its inverse,
+    clipping and uniform sampling. Shared by :class:`ArmSpec` and
+    :class:`~coachgan_envs.arm3d.Arm3DSpec`."""
+
+    limits_array: np.ndarray
+    n_joints: int
+
+    @property
+    def pose_center(self) -> np.ndarray:
+        """``(n_joints,)`` joint angles of the normalized pose 0: the middle of each range."""
+        lim = self.limits_array
+        return 0.5 * (lim[:, 0] + lim[:, 1])
+
+    @property
+    def pose_half_range(self) -> np.ndarray:
+        """``(n_joints,)`` radians per unit of normalized pose: half of each joint's range."""
+        lim = self.limits_array
+        return 0.5 * (lim[:, 1] - lim[:, 0])
+
+    def normalize(self, q: np.ndarray) -> np.ndarray:
+        """Map joint angles inside the limits to ``[-1, 1]`` (the pose-control action scale)."""
+        lim = self.limits_array
+        return 2.0 * (np.asarray(q, dtype=np.float64) - lim[:, 0]) / (lim[:, 1] - lim[:, 0]) - 1.0
+
+    def denormalize(self, a: np.ndarray) -> np.ndarray:
+        """Map a normalized pose in ``[-1, 1]`` to joint angles inside the limits:
+        ``low + (a + 1) * pose_half_range``, the one numpy form of this map (Tennis2D's step
+        computes it on floats from the same arrays)."""
+        low = self.limits_array[:, 0]
+        return low + (np.asarray(a, dtype=np.float64) + 1.0) * self.pose_half_range
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Clip joint angles to the joint limits."""
+        lim = self.limits_array
+        return np.clip(q, lim[:, 0], lim[:, 1])
+
+    def sample_poses(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``(n, n_joints)`` poses drawn uniformly inside the joint limits."""
+        lim = self.limits_array
+        return rng.uniform(lim[:, 0], lim[:, 1], size=(n, self.n_joints))
+
+
 @_renamed_keywords
 @dataclass(frozen=True)
-class ArmSpec:
+class ArmSpec(JointPoses):
     """Geometry of a planar serial arm with a tool at its end, in line with the last link.
 
     Tennis2D's tool is its bat; a reacher's is the offset of its fingertip beyond the last
@@ -233,42 +277,6 @@ class ArmSpec:
         they sit in files the reader did not write."""
         fields = {_RENAMED_FIELDS.get(k, k): v for k, v in data.items() if k != "n_joints"}
         return cls(**fields)
-
-    # --- poses --------------------------------------------------------------------------------
-
-    @property
-    def pose_center(self) -> np.ndarray:
-        """``(n_joints,)`` joint angles of the normalized pose 0: the middle of each range."""
-        lim = self.limits_array
-        return 0.5 * (lim[:, 0] + lim[:, 1])
-
-    @property
-    def pose_half_range(self) -> np.ndarray:
-        """``(n_joints,)`` radians per unit of normalized pose: half of each joint's range."""
-        lim = self.limits_array
-        return 0.5 * (lim[:, 1] - lim[:, 0])
-
-    def normalize(self, q: np.ndarray) -> np.ndarray:
-        """Map joint angles inside the limits to ``[-1, 1]`` (the pose-control action scale)."""
-        lim = self.limits_array
-        return 2.0 * (np.asarray(q, dtype=np.float64) - lim[:, 0]) / (lim[:, 1] - lim[:, 0]) - 1.0
-
-    def denormalize(self, a: np.ndarray) -> np.ndarray:
-        """Map a normalized pose in ``[-1, 1]`` to joint angles inside the limits:
-        ``low + (a + 1) * pose_half_range``, the one numpy form of this map (Tennis2D's step
-        computes it on floats from the same arrays)."""
-        low = self.limits_array[:, 0]
-        return low + (np.asarray(a, dtype=np.float64) + 1.0) * self.pose_half_range
-
-    def clip(self, q: np.ndarray) -> np.ndarray:
-        """Clip joint angles to the joint limits."""
-        lim = self.limits_array
-        return np.clip(q, lim[:, 0], lim[:, 1])
-
-    def sample_poses(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``(n, n_joints)`` poses drawn uniformly inside the joint limits."""
-        lim = self.limits_array
-        return rng.uniform(lim[:, 0], lim[:, 1], size=(n, self.n_joints))
 
     # --- kinematics ---------------------------------------------------------------------------
 

@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from coachgan_envs.arm import JointPoses
 from coachgan_envs.checks import check_int, check_number
 
 #: ``(w, x, y, z)`` of no rotation.
@@ -152,7 +153,7 @@ def _fs(values: Sequence[float]) -> str:
 
 
 @dataclass(frozen=True)
-class Arm3DSpec:
+class Arm3DSpec(JointPoses):
     """Geometry of a serial arm of hinge joints in 3D, with a tool point on its last body.
 
     Args:
@@ -534,42 +535,6 @@ class Arm3DSpec:
     def from_dict(cls, data: dict[str, Any]) -> Arm3DSpec:
         """The arm of a :meth:`to_dict` description; ``n_joints`` is optional."""
         return cls(**{k: v for k, v in data.items() if k != "n_joints"})
-
-    # --- poses --------------------------------------------------------------------------------
-
-    @property
-    def pose_center(self) -> np.ndarray:
-        """``(n_joints,)`` joint angles of the normalized pose 0: the middle of each range."""
-        lim = self.limits_array
-        return 0.5 * (lim[:, 0] + lim[:, 1])
-
-    @property
-    def pose_half_range(self) -> np.ndarray:
-        """``(n_joints,)`` radians per unit of normalized pose: half of each joint's range."""
-        lim = self.limits_array
-        return 0.5 * (lim[:, 1] - lim[:, 0])
-
-    def normalize(self, q: np.ndarray) -> np.ndarray:
-        """Map joint angles inside the limits to ``[-1, 1]`` (the pose-control action scale)."""
-        lim = self.limits_array
-        return 2.0 * (np.asarray(q, dtype=np.float64) - lim[:, 0]) / (lim[:, 1] - lim[:, 0]) - 1.0
-
-    def denormalize(self, a: np.ndarray) -> np.ndarray:
-        """Map a normalized pose in ``[-1, 1]`` to joint angles inside the limits:
-        ``low + (a + 1) * pose_half_range``, as :meth:`ArmSpec.denormalize
-        <coachgan_envs.arm.ArmSpec.denormalize>`."""
-        low = self.limits_array[:, 0]
-        return low + (np.asarray(a, dtype=np.float64) + 1.0) * self.pose_half_range
-
-    def clip(self, q: np.ndarray) -> np.ndarray:
-        """Clip joint angles to the joint limits."""
-        lim = self.limits_array
-        return np.clip(q, lim[:, 0], lim[:, 1])
-
-    def sample_poses(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``(n, n_joints)`` poses drawn uniformly inside the joint limits."""
-        lim = self.limits_array
-        return rng.uniform(lim[:, 0], lim[:, 1], size=(n, self.n_joints))
 
     # --- kinematics ---------------------------------------------------------------------------
 
