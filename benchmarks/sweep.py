@@ -302,7 +302,9 @@ def _ray_runs(todo: Sequence[Run], options: SweepOptions) -> Iterator[tuple[Run,
     if started_here:
         local = options.ray_address is None
         ray.init(
-            address=options.ray_address,
+            # "local": a new instance of our own even where another runs on this machine
+            # (without it, ray.init joins that one and refuses our settings)
+            address="local" if local else options.ray_address,
             num_cpus=options.ray_cpus if local else None,
             include_dashboard=False,
             runtime_env=runtime_env,

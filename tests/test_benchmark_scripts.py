@@ -13,7 +13,13 @@ from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
-from coachgan_sb3.coachgan import CoachGANStudent, ConditionalWGANGP, fit_teachers
+from coachgan_sb3.coachgan import (
+    CoachGANStudent,
+    ConditionalWGANGP,
+    TeacherEnsemble,
+    fit_teachers,
+    load_teacher,
+)
 
 MODELS = (
     "expert",
@@ -62,7 +68,8 @@ def test_coachgan_reacher_smoke(tmp_path):
     assert results["isv"] == "first" and results["per_seed"][0]["extra"]["isv"]["n"] == 200
     # What a rerun needs to diagnose the seed
     assert len(GoalISVDataset.load(tmp_path / "seed0" / "isv_dataset.npz")) == 200
-    assert ConditionalWGANGP.load(tmp_path / "seed0" / "teacher.pt").fitted
+    teacher = load_teacher(tmp_path / "seed0" / "teacher.pt")  # the smoke preset's 2 starts
+    assert isinstance(teacher, TeacherEnsemble) and len(teacher.members) == 2 and teacher.fitted
     assert (tmp_path / "coachgan_reacher.png").stat().st_size > 10_000
 
 

@@ -3,6 +3,7 @@
 import json
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -154,3 +155,27 @@ def test_the_benchmark_grid_gives_the_same_results_serial_and_on_ray(tmp_path):
     (serial, serial_curves), (on_ray, ray_curves) = outcomes.values()
     assert serial == on_ray and serial_curves == ray_curves
     assert all(len(curve) == 3 for per_algo in ray_curves.values() for curve in per_algo["DDPG"])
+
+
+@pytest.mark.slow  # two Ray instances start: about 45 s
+def test_a_local_sweep_starts_its_own_ray_beside_a_running_one(tmp_path):
+    """With another Ray instance on the machine, ``ray.init()`` would join it (and refuse the
+    sweep's own settings); a local sweep starts an instance of its own."""
+    ray_cli = Path(sys.executable).with_name("ray")
+    head = subprocess.Popen(
+        [str(ray_cli), "start", "--head", "--port=6411", "--num-cpus=1", "--block"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        time.sleep(8)  # the head is up and has written its address for ray.init() to find
+        assert head.poll() is None
+        marks = tmp_path / "marks"
+        marks.mkdir()
+        results = run_grid(grid(marks, xs=(0, 1)), tmp_path / "out", RAY)
+        assert [results[f"x/{x}"]["square"] for x in (0, 1)] == [0, 1]
+        assert not ray.is_initialized()  # the sweep's own instance is gone again
+    finally:
+        os.killpg(head.pid, signal.SIGTERM)  # --block: the head and its processes stop
+        head.wait(timeout=60)
