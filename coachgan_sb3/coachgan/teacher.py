@@ -498,7 +498,11 @@ class TeacherEnsemble(nn.Module):
     much as by the data, and a student climbs whatever that start left. A reacher teacher fitted
     on 1238 pairs scored a 6-link student's missed fingertips about as high as the goals (the
     student reached 0.74 of the goals); the same pairs fitted from other weights gave 0.84. The
-    starts err in different places, so their mean keeps what they agree on: the data.
+    starts err in different places, so their mean keeps what they agree on: the data. Three
+    starts judge about as well as their average start, not their best, but without the worst
+    one's failures: over ten seeds of each study (``benchmarks/RESULTS.md``) every reacher
+    student reached 0.9x its expert (60 of 60 pairs, against 59 with one start) and 28 of 30
+    tennis students their goal (against 25).
 
     The fake expert (:meth:`generate`) and the ISV transform (:meth:`isv`) are the first
     member's. It saves and loads like a single teacher (:meth:`save`, :func:`load_teacher`).
