@@ -303,6 +303,8 @@ def main() -> None:
     torch.set_num_threads(1)
     preset = PRESETS[args.preset]
     if args.teacher_members is not None:
+        if args.teacher_members < 1:
+            parser.error(f"--teacher-members must be >= 1, got {args.teacher_members}")
         preset = replace(preset, teacher_members=args.teacher_members)
     args.out.mkdir(parents=True, exist_ok=True)
 

@@ -234,7 +234,10 @@ def _run_seed(
             seed=seed,
         )
 
-    log(f"[seed {seed}] teachers: {preset.teacher_steps} steps each on {len(data)} contacts")
+    log(
+        f"[seed {seed}] teachers: {preset.teacher_members} starts x {preset.teacher_steps} steps "
+        f"each on {len(data)} contacts"
+    )
     with clock("teachers (the rebound teacher beside)"):
         members = preset.teacher_members
         rebound_job = worker.submit(
@@ -465,6 +468,8 @@ def main() -> None:
     )
     add_sweep_options(parser)
     args = parser.parse_args()
+    if args.teacher_members is not None and args.teacher_members < 1:
+        parser.error(f"--teacher-members must be >= 1, got {args.teacher_members}")
     start = time.perf_counter()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
 

@@ -1,11 +1,13 @@
 """The study scripts run end to end on tiny settings and write what they promise."""
 
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
-from helpers import run_benchmark
+from helpers import ROOT, run_benchmark
 
 from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
@@ -241,3 +243,23 @@ def test_profile_times_mbddpg_against_ddpg(tmp_path):
     )  # fmt: skip
     row = results["summary"]["Pendulum-v1"]["now"]
     assert row["seconds_per_step"] > 0 and row["step_ratio"] > 0 and row["update_ratio"] > 0
+
+
+@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher"])
+def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_path):
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            f"benchmarks.{study}",
+            "--out",
+            str(tmp_path),
+            "--teacher-members",
+            "0",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert done.returncode == 2 and "--teacher-members must be >= 1, got 0" in done.stderr
