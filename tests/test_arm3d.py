@@ -94,6 +94,18 @@ def max_error(a, b):
     return float(np.max(np.linalg.norm(np.asarray(a) - np.asarray(b), axis=-1)))
 
 
+def assert_fk_matches_mujoco(arm, truth, poses):
+    """``arm``'s numpy FK of ``poses`` against MuJoCo's ``truth`` (``Chain.mujoco_fk``): tool,
+    joint anchors, axes and tool frame within ``TOL``; returns the FK."""
+    anchors, axes, tool, frame = truth
+    kin = arm.forward_kinematics(poses)
+    assert max_error(kin.tool_position, tool) <= TOL
+    assert max_error(kin.joints, anchors) <= TOL
+    assert max_error(kin.axes, axes) <= TOL
+    np.testing.assert_allclose(kin.tool_rotation, frame, atol=TOL)
+    return kin
+
+
 @pytest.fixture(scope="module", params=SHIPPED_ARMS)
 def chain(request):
     return shipped_chain(request.param)
@@ -121,18 +133,14 @@ def test_shipped_arms_are_what_they_say():
 
 
 def test_numpy_fk_matches_mujoco(chain, poses_and_truth):
-    poses, (anchors, axes, tool, frame) = poses_and_truth
-    kin = chain.arm.forward_kinematics(poses)
+    poses, truth = poses_and_truth
+    kin = assert_fk_matches_mujoco(chain.arm, truth, poses)
     assert kin.joints.shape == (N_POSES, chain.arm.n_joints, 3)
     assert kin.tool_position.shape == (N_POSES, 3)
     assert kin.tool_rotation.shape == (N_POSES, 3, 3)
-    assert max_error(kin.tool_position, tool) <= TOL
-    assert max_error(kin.joints, anchors) <= TOL
-    assert max_error(kin.axes, axes) <= TOL
-    np.testing.assert_allclose(kin.tool_rotation, frame, atol=TOL)
     np.testing.assert_array_equal(chain.arm.tool_position(poses), kin.tool_position)
     # The poses move the tool: the check is not of a point that stays put.
-    assert np.ptp(tool, axis=0).max() > 0.1
+    assert np.ptp(truth[2], axis=0).max() > 0.1
 
 
 def test_torch_fk_matches_mujoco_in_float64(chain, poses_and_truth):
@@ -218,14 +226,10 @@ def test_rotated_off_centre_arm_matches_mujoco(seed):
     arm = random_arm(seed)
     chain = generated_chain(arm)
     poses = arm.sample_poses(np.random.default_rng(seed), N_POSES)
-    anchors, axes, tool, frame = chain.mujoco_fk(poses)
-    kin = arm.forward_kinematics(poses)
-    assert max_error(kin.tool_position, tool) <= TOL
-    assert max_error(kin.joints, anchors) <= TOL
-    assert max_error(kin.axes, axes) <= TOL
-    np.testing.assert_allclose(kin.tool_rotation, frame, atol=TOL)
+    truth = chain.mujoco_fk(poses)
+    kin = assert_fk_matches_mujoco(arm, truth, poses)
     out = AnalyticFK3D(arm)(None, torch.as_tensor(poses))
-    assert max_error(out.numpy(), tool) <= TOL
+    assert max_error(out.numpy(), truth[2]) <= TOL
     # Read back from its model: the same arm.
     back = Arm3DSpec.from_mujoco(chain.model, arm.mjcf_joint_names, tool_site=MJCF_TOOL_SITE)
     assert max_error(back.tool_position(poses), kin.tool_position) <= 1e-12
@@ -285,12 +289,7 @@ def test_from_mujoco_folds_fixed_bodies_refs_and_moving_parents():
     np.testing.assert_allclose(arm.joint_limits[2], np.radians([-120, 0]))
     chain = Chain(arm, model, TRICKY_JOINTS, tool_site="tip")
     poses = arm.sample_poses(np.random.default_rng(5), N_POSES)
-    anchors, axes, tool, frame = chain.mujoco_fk(poses)
-    kin = arm.forward_kinematics(poses)
-    assert max_error(kin.tool_position, tool) <= TOL
-    assert max_error(kin.joints, anchors) <= TOL
-    assert max_error(kin.axes, axes) <= TOL
-    np.testing.assert_allclose(kin.tool_rotation, frame, atol=TOL)
+    assert_fk_matches_mujoco(arm, chain.mujoco_fk(poses), poses)
     # The base is the pose at qpos0 of the first joint's parent body, spacer: at qpos0 the
     # rail and the tilt hinge (ref 0.4 and 0) do not move the cart.
     data = mujoco.MjData(model)
