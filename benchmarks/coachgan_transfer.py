@@ -126,26 +126,25 @@ PRESETS = {
 }
 
 
-def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
-    """``model.fit(*args, **kwargs)`` after seeding torch with ``torch_seed``, in a worker
-    process (the second core) or in this one (a sweep's task has one core), the caller's torch
-    random state left as it was either way; returns the fitted model, what ``fit`` returned and
-    its seconds."""
-    torch.set_num_threads(1)
-    with torch.random.fork_rng():
-        torch.manual_seed(torch_seed)
-        result, seconds = timed(model.fit, *args, **kwargs)
-    return model, result, seconds
-
-
 def in_worker(fn, *args, **kwargs):
-    """``timed(fn, *args, **kwargs)`` with torch on one thread, for a worker process."""
+    """``timed(fn, *args, **kwargs)`` with torch on one thread, in a worker process (the second
+    core) or in this one (a sweep's task has one core)."""
     torch.set_num_threads(1)
     return timed(fn, *args, **kwargs)
 
 
+def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
+    """:func:`in_worker` of ``model.fit(*args, **kwargs)`` after seeding torch with
+    ``torch_seed``, the caller's torch random state left as it was; returns the fitted model,
+    what ``fit`` returned and its seconds."""
+    with torch.random.fork_rng():
+        torch.manual_seed(torch_seed)
+        result, seconds = in_worker(model.fit, *args, **kwargs)
+    return model, result, seconds
+
+
 def second_core() -> Executor:
-    """Where ``fit_in_worker`` runs: a worker process on the second core, or this process when
+    """Where ``in_worker`` runs: a worker process on the second core, or this process when
     the run is a sweep's one-CPU task (:func:`benchmarks.sweep.in_one_cpu_task`)."""
     if in_one_cpu_task():
         return InlineExecutor()
