@@ -415,8 +415,7 @@ class ArmReach3DEnv(MujocoRendering, gym.Env, utils.EzPickle):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         values = check_action(action, self.action_space.shape, clip=True)
-        low = self._limits[:, 0]
-        self._ctrl[:] = low + (np.array(values) + 1.0) * self.arm.pose_half_range
+        self._ctrl[:] = self.arm.denormalize(values)
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         # mj_step leaves the positions of its last substep's start: recompute them for the
         # joint angles it returns.
