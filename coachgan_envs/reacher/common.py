@@ -13,6 +13,24 @@ import weakref
 from typing import Any
 
 import mujoco
+import numpy as np
+
+
+def set_mujoco_state(model: mujoco.MjModel, data: mujoco.MjData, qpos: Any, qvel: Any) -> None:
+    """Set ``data``'s ``qpos`` and ``qvel`` (checked: the model's sizes, finite), then recompute
+    the kinematics (``mj_forward``), as gymnasium's ``MujocoEnv.set_state``."""
+    qpos = np.asarray(qpos, dtype=np.float64)
+    qvel = np.asarray(qvel, dtype=np.float64)
+    if qpos.shape != (model.nq,) or qvel.shape != (model.nv,):
+        raise ValueError(
+            f"qpos and qvel must have shapes {(model.nq,)} and {(model.nv,)}, "
+            f"got {qpos.shape} and {qvel.shape}"
+        )
+    if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+        raise ValueError("qpos and qvel must be finite")
+    data.qpos[:] = qpos
+    data.qvel[:] = qvel
+    mujoco.mj_forward(model, data)
 
 
 def has_display() -> bool:

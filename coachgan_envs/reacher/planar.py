@@ -19,7 +19,7 @@ from coachgan_envs.env_checks import (
     check_render_mode,
     warn_no_render_mode,
 )
-from coachgan_envs.reacher.common import MujocoRendering
+from coachgan_envs.reacher.common import MujocoRendering, set_mujoco_state
 from coachgan_envs.reacher.mjcf import (
     CONTROLS,
     REACHER_GEAR,
@@ -333,18 +333,7 @@ class PlanarReacherEnv(MujocoRendering, gym.Env, utils.EzPickle):
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Set ``qpos`` (``n_links`` joint angles, target x, y) and ``qvel``, then recompute
         the kinematics (``mj_forward``), as gymnasium's ``MujocoEnv.set_state``."""
-        qpos = np.asarray(qpos, dtype=np.float64)
-        qvel = np.asarray(qvel, dtype=np.float64)
-        if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
-            raise ValueError(
-                f"qpos and qvel must have shapes {(self.model.nq,)} and {(self.model.nv,)}, "
-                f"got {qpos.shape} and {qvel.shape}"
-            )
-        if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
-            raise ValueError("qpos and qvel must be finite")
-        self.data.qpos[:] = qpos
-        self.data.qvel[:] = qvel
-        mujoco.mj_forward(self.model, self.data)
+        set_mujoco_state(self.model, self.data, qpos, qvel)
 
     # --- gymnasium API --------------------------------------------------------------------------
 
