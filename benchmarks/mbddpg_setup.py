@@ -81,6 +81,7 @@ ENVS: dict[str, EnvConfig] = {
     # the termination model's env. SB3's DDPG with its defaults and noise 0.1 reaches a mean
     # return of 950 in about 9000 steps (issue 15).
     "InvertedPendulum-v5": env_config("InvertedPendulum-v5", threshold=950.0),
+    "InvertedDoublePendulum-v5": env_config("InvertedDoublePendulum-v5", threshold=9000.0),
 }
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {

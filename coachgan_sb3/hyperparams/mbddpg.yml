@@ -78,3 +78,26 @@ InvertedPendulum-v5:
   policy_kwargs:
     net_arch: [400, 300]
     model_net_arch: [128, 128]
+
+# A second balance task that ends by true terminations (a double pendulum on a cart, the tip
+# below 1 m): the settings of InvertedPendulum-v5
+InvertedDoublePendulum-v5:
+  n_timesteps: 40000
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  buffer_size: 200000
+  learning_starts: 300
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  noise_type: normal
+  noise_std: 0.1
+  gradient_steps: 2
+  model_train_freq: 4
+  model_warmup_steps: 300
+  adversarial_weight: 0.1
+  transition_critic_steps: 1
+  policy_kwargs:
+    net_arch: [400, 300]
+    model_net_arch: [128, 128]
