@@ -3,9 +3,9 @@ step, for one or more checkouts of the code in the same run, and a profile of it
 
 Each measurement is a fresh process (torch on one thread) running the code of one checkout
 (``--code LABEL=DIR``: ``PYTHONPATH=DIR``, e.g. a ``git worktree`` of an older commit; default:
-this checkout, labelled ``now``), with that checkout's ``mbddpg_setup.make_model`` settings (the
-matched ones and ModelBasedDDPG's own, from the env's recipe). A measurement: learn
-``learning_starts`` + ``--settle`` steps untimed (the models' warm-up updates included), then
+this checkout, labelled ``now``), with that checkout's ``mbddpg_setup.make_model`` settings
+(the env recipe's shared ones; ModelBasedDDPG's own are that checkout's defaults, or what its
+recipe sets in older checkouts). A measurement: learn ``learning_starts`` + ``--settle`` steps untimed (the models' warm-up updates included), then
 time ``--steps`` more env steps of ``learn`` (``seconds_per_step``), then one call of ``train``
 making ``--updates`` gradient steps on the filled buffer (``seconds_per_update``: one gradient
 step of the actor and critic, with the model updates its settings make per gradient step).

@@ -2,7 +2,7 @@
 true terminations: steps to the threshold, and the bias of the model's return at terminal states.
 
 Both arms get the benchmark's settings (:mod:`benchmarks.mbddpg_setup`: the matched ones and
-ModelBasedDDPG's own, from the env's recipe) and differ only in ``termination_model``. Every
+ModelBasedDDPG's own, its constructor's defaults) and differ only in ``termination_model``. Every
 ``--eval-freq`` env steps a run records the mean return of ``--eval-episodes`` deterministic
 episodes and, on the replay buffer's last ``--probe`` transitions that ended by a true
 termination (``dones`` without the time-limit truncations) and on as many others drawn at

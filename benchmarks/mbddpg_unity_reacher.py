@@ -57,7 +57,6 @@ from typing import Any
 import numpy as np
 import torch as th
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.noise import NormalActionNoise
 
 import coachgan_envs  # noqa: F401  (registers UnityReacher-v0)
 from benchmarks.callbacks import LearningTimer
@@ -70,7 +69,7 @@ from benchmarks.harness import (
     study_parser,
     write_json,
 )
-from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, algorithm_kwargs, mbddpg_settings
+from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, action_noise, algorithm_kwargs
 from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 from coachgan_envs.reacher.unity import SOLVED_SCORE, SOLVED_WINDOW, UnityScoreTracker
 
@@ -153,9 +152,8 @@ def run(
 ) -> dict[str, Any]:
     env_kwargs = {} if episode_steps == EPISODE_STEPS else {"max_episode_steps": episode_steps}
     env = make_vec_env(ENV_ID, n_envs=arms, seed=seed, env_kwargs=env_kwargs)
-    n_actions = env.action_space.shape[0]
     # SB3 gives each of the arms its own copy of the noise process
-    noise = NormalActionNoise(np.zeros(n_actions), ACTION_NOISE_STD * np.ones(n_actions))
+    noise = action_noise(algo, ACTION_NOISE_STD, env.action_space.shape[0])
     model = ALGORITHMS[algo]("MlpPolicy", env, **kwargs, action_noise=noise, seed=seed)
     callback = UnityScoreCallback(arms, max_episodes, 60.0 * max_minutes, label=algo)
     # One vectorised step more than max_episodes needs: the callback stops the run
@@ -230,9 +228,11 @@ def main() -> None:
         parser.error("--arms, --max-episodes and --episode-steps must be >= 1")
 
     th.set_num_threads(1)
-    common = {**unity_settings(args.arms), **args.common_kwargs}
-    mbddpg_kwargs = mbddpg_settings(REACHER.mbddpg, args.mbddpg_kwargs)
-    settings = {algo: algorithm_kwargs(algo, common, mbddpg_kwargs) for algo in args.algos}
+    common = unity_settings(args.arms)
+    settings = {
+        algo: algorithm_kwargs(algo, common, args.common_kwargs, args.mbddpg_kwargs)
+        for algo in args.algos
+    }
     runs = [
         Run(
             algo,

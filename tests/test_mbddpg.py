@@ -161,7 +161,7 @@ def test_actor_gradient_flows_through_the_model():
 
 
 def test_policy_correction_prices_the_actors_action_with_the_model():
-    model = make_model(policy_correction=True)
+    model = make_model()  # the default
     model.learn(150)
     assert np.isfinite(model.logger.name_to_value["train/policy_correction"])
     obs = torch.as_tensor(model.replay_buffer.observations[:64, 0])
@@ -178,7 +178,7 @@ def test_policy_correction_prices_the_actors_action_with_the_model():
         # Nothing to correct where the buffer holds the actor's own action
         assert torch.count_nonzero(model.policy_correction_term(obs, own, own)) == 0
     # Without the option the critic's target is the real transition's alone
-    plain = make_model()
+    plain = make_model(policy_correction=False)
     plain.learn(150)
     assert "train/policy_correction" not in plain.logger.name_to_value
 

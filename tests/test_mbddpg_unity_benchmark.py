@@ -62,11 +62,14 @@ def test_mbddpg_unity_reacher_smoke(tmp_path):
         assert res["moving_average"][1] == pytest.approx(np.mean(res["episode_scores"]))
         assert res["seconds_per_episode"] == pytest.approx(res["seconds"] / 2)
         assert res["seconds_per_step"] > 0
-    # The reachers' settings of mbddpg_vs_ddpg, under the command line's
-    mbddpg = results["settings"]["algorithms"]["ModelBasedDDPG"]
-    assert mbddpg["gradient_steps"] == 1 and mbddpg["policy_correction"] is True
-    assert mbddpg["model_warmup_steps"] == 5
-    assert results["settings"]["algorithms"]["DDPG"]["gradient_steps"] == 1
+    # The shared settings for 20 arms, under the command line's; ModelBasedDDPG's own are its
+    # defaults but for the command line's
+    settings = results["settings"]["algorithms"]
+    for algo in ("ModelBasedDDPG", "DDPG"):
+        assert settings[algo]["gradient_steps"] == 1 and settings[algo]["gamma"] == 0.99
+        assert settings[algo]["learning_starts"] == 20
+    assert settings["ModelBasedDDPG"]["model_warmup_steps"] == 5
+    assert "policy_correction" not in settings["ModelBasedDDPG"]
     assert (tmp_path / "scores.png").stat().st_size > 10_000
 
     timed = run_script(tmp_path / "timed", "--max-minutes", "0", "--algos", "ModelBasedDDPG")

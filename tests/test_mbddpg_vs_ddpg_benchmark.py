@@ -2,11 +2,16 @@
 writes the results the issue asks for."""
 
 import json
+import math
 
+import pytest
+import torch
 from helpers import run_benchmark
 
-from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, algorithm_kwargs
-from coachgan_sb3.hyperparams import model_kwargs, recipe
+from benchmarks import mbddpg_setup
+from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, algorithm_kwargs, env_config
+from benchmarks.mbddpg_vs_ddpg import RESULT_KEYS, median, one_step_error
+from coachgan_sb3.hyperparams import recipe
 
 
 def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
@@ -43,19 +48,19 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
     assert set(results) == {"PlanarReacher-v0-3links"}
     per_algo = results["PlanarReacher-v0-3links"]
     assert set(per_algo) == {"ModelBasedDDPG", "DDPG"}
-    for res in per_algo.values():
-        assert set(res) == {"steps_to_threshold", "seconds_per_step"}
-        assert len(res["steps_to_threshold"]) == len(res["seconds_per_step"]) == 2
+    for algo, res in per_algo.items():
+        assert set(res) == set(RESULT_KEYS)
+        assert all(len(res[key]) == 2 for key in RESULT_KEYS)
         assert all(s > 0 for s in res["seconds_per_step"])
         # A random 3-link arm's 50-step return is far below the -5 threshold
-        assert res["steps_to_threshold"] == [None, None]
+        assert res["steps_to_threshold"] == res["seconds_to_threshold"] == [None, None]
+        errors = res["model_error"]
+        if algo == "DDPG":
+            assert errors == [None, None]
+        else:
+            assert all(math.isfinite(e) and e > 0 for e in errors)
     curves = json.loads((tmp_path / "curves.json").read_text())
-    # The benchmark's settings, the reachers' changes to them, then the command line's
-    settings = curves["mbddpg_kwargs"]["PlanarReacher-v0-3links"]
-    assert settings["model_warmup_steps"] == 5 and settings["policy_kwargs"] == {
-        "model_net_arch": [16]
-    }
-    assert settings["gradient_steps"] == 1 and settings["policy_correction"] is True
+    assert curves["mbddpg_kwargs"] == mbddpg and curves["common_kwargs"] == common
     for runs in curves["curves"]["PlanarReacher-v0-3links"].values():
         assert [[step for step, _ in curve] for curve in runs] == [[30, 60], [30, 60]]
         assert all(ret < 0 for curve in runs for _, ret in curve)
@@ -67,20 +72,62 @@ def test_mbddpg_vs_ddpg_tiny_run_on_planar_reacher(tmp_path):
         assert "eval/mean_reward" in header and "time/total_timesteps" in header
 
 
-def test_the_benchmark_settings_are_the_recipes_of_mbddpg_yml():
+def test_the_benchmark_settings_are_the_recipes_shared_part_and_the_defaults():
     for name, config in ENVS.items():
         entry = recipe("mbddpg", config.gym_id)
-        settings = {
-            algo: algorithm_kwargs(algo, config.common, config.mbddpg) for algo in ALGORITHMS
-        }
-        # ModelBasedDDPG trains with its recipe as rl-zoo3 does; the others share its matched part
-        assert settings["ModelBasedDDPG"] == model_kwargs(entry), name
-        for algo in ("DDPG", "TD3"):
-            assert settings[algo]["gradient_steps"] == 1
-            assert settings[algo]["policy_kwargs"] == {
-                "net_arch": entry["policy_kwargs"]["net_arch"]
-            }
-            for key in ("learning_rate", "batch_size", "learning_starts", "gamma", "tau"):
-                assert settings[algo][key] == entry[key], (name, key)
+        settings = {algo: algorithm_kwargs(algo, config.common) for algo in ALGORITHMS}
+        # DDPG and ModelBasedDDPG: the recipe's shared settings, nothing of ModelBasedDDPG's own
+        assert settings["ModelBasedDDPG"] == settings["DDPG"], name
+        assert settings["DDPG"]["gradient_steps"] == 1
+        assert settings["DDPG"]["policy_kwargs"] == {"net_arch": entry["policy_kwargs"]["net_arch"]}
+        for key in ("learning_rate", "batch_size", "learning_starts", "gamma", "tau"):
+            assert settings["DDPG"][key] == entry[key], (name, key)
+        # TD3 and SAC: SB3's defaults
+        assert settings["TD3"] == settings["SAC"] == {}
         assert (config.steps, config.action_noise_std) == (entry["n_timesteps"], entry["noise_std"])
         assert config.make_kwargs == entry.get("env_kwargs", {})
+    # The command line's overrides reach every algorithm, --mbddpg-kwargs ModelBasedDDPG alone
+    common = ENVS["Pendulum-v1"].common
+    kwargs = algorithm_kwargs(
+        "ModelBasedDDPG", common, {"gamma": 0.9}, {"policy_kwargs": {"model_net_arch": [8]}}
+    )
+    assert kwargs["gamma"] == 0.9
+    assert kwargs["policy_kwargs"] == {"net_arch": [400, 300], "model_net_arch": [8]}
+    assert algorithm_kwargs("SAC", common, {"gamma": 0.9}, {"adversarial_weight": 0}) == {
+        "gamma": 0.9
+    }
+
+
+def test_a_recipe_with_settings_of_modelbasedddpgs_own_is_refused(monkeypatch):
+    entry = {**recipe("mbddpg", "Pendulum-v1"), "gradient_steps": 2}
+    entry["policy_kwargs"] = {**entry["policy_kwargs"], "model_net_arch": [64]}
+    monkeypatch.setattr(mbddpg_setup, "recipe", lambda algo, env_id: entry)
+    with pytest.raises(ValueError, match=r"sets \['gradient_steps', 'model_net_arch'\]"):
+        env_config("Pendulum-v1", threshold=-200.0)
+
+
+def test_the_median_counts_a_seed_that_never_reached_as_the_slowest():
+    assert median([3000, None, 1000]) == 3000
+    assert median([None, None, 1000]) is None
+    assert median([1000, None]) is None
+    assert median([1000, 2000]) == 1500
+
+
+def test_one_step_error_is_small_for_a_trained_model_and_about_one_for_the_mean():
+    torch.manual_seed(0)
+    model = mbddpg_setup.make_model(
+        "Pendulum-v1",
+        "ModelBasedDDPG",
+        0,
+        {"learning_starts": 300, "policy_kwargs": {"net_arch": [32]}},
+        {"model_warmup_steps": 300, "policy_kwargs": {"model_net_arch": [64, 64]}},
+    )
+    model.learn(301)  # the warm-up's 300 model updates, then one more step of each
+    trained = one_step_error(model, "Pendulum-v1", 1, 300)
+    # G predicting no change from the mean one (its last layer zeroed)
+    last = model.dynamics.net[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+    mean_change = one_step_error(model, "Pendulum-v1", 1, 300)
+    assert trained < 0.2 < 0.5 < mean_change < 2.0

@@ -1,6 +1,7 @@
 """The rl-zoo3 entry point and the recipe files it shares with the library and benchmarks."""
 
 import importlib.util
+import inspect
 import subprocess
 import sys
 
@@ -38,8 +39,11 @@ def test_zoo_trains_mbddpg_from_the_shipped_recipe_and_enjoy_plays_it(tmp_path):
     model = ModelBasedDDPG.load(run / "Pendulum-v1.zip")
     shipped = recipe("mbddpg", "Pendulum-v1")
     assert model.num_timesteps == 300 and model.learning_starts == 100
-    assert (model.gamma, model.gradient_steps) == (shipped["gamma"], shipped["gradient_steps"])
-    assert model.model_train_freq == shipped["model_train_freq"] == 4
+    assert (model.gamma, model.batch_size) == (shipped["gamma"], shipped["batch_size"])
+    # ModelBasedDDPG's own settings: its constructor's defaults, the recipe sets none of them
+    defaults = inspect.signature(ModelBasedDDPG).parameters
+    for name in ("gradient_steps", "model_train_freq", "policy_correction", "adversarial_weight"):
+        assert name not in shipped and getattr(model, name) == defaults[name].default
     config = yaml.unsafe_load((run / "Pendulum-v1" / "config.yml").read_text())
     assert dict(config)["noise_std"] == shipped["noise_std"]
     zoo(tmp_path, "enjoy", "--algo", "mbddpg", "--env", "Pendulum-v1", "-n", "50", "--no-render")

@@ -1,9 +1,10 @@
-# ModelBasedDDPG (coachgan_sb3.mbddpg) in rl-baselines3-zoo's format, the settings of the
-# benchmark envs of benchmarks/mbddpg_vs_ddpg.py:
+# ModelBasedDDPG (coachgan_sb3.mbddpg) in rl-baselines3-zoo's format on the benchmark envs of
+# benchmarks/mbddpg_vs_ddpg.py:
 #   python -m coachgan_sb3.zoo train --algo mbddpg --env Pendulum-v1
-# learning rate, buffer, warm-up, batch, tau, gamma, actor/critic sizes and action noise are
-# the settings every algorithm of the benchmark gets (rl-baselines3-zoo's DDPG Pendulum
-# settings with a shorter warm-up); the rest are ModelBasedDDPG's own.
+# An entry holds only what every algorithm of the benchmark shares (learning rate, buffer,
+# warm-up, batch, tau, gamma, actor/critic sizes, action noise) and the budget: ModelBasedDDPG's
+# own settings are its constructor's defaults on every env (benchmarks/mbddpg_setup.py refuses
+# others). The shared ones are rl-baselines3-zoo's DDPG Pendulum settings with a shorter warm-up.
 Pendulum-v1:
   n_timesteps: 20000
   policy: MlpPolicy
@@ -16,18 +17,9 @@ Pendulum-v1:
   train_freq: 1
   noise_type: normal
   noise_std: 0.1
-  # two actor-critic updates per env step, G/r/D_m every other step, 300 model warm-up updates
-  gradient_steps: 2
-  model_train_freq: 4
-  model_warmup_steps: 300
-  adversarial_weight: 0.1
-  transition_critic_steps: 1
   policy_kwargs:
     net_arch: [400, 300]
-    model_net_arch: [128, 128]
 
-# On the reachers: one update per env step, the models at each, and the critic's policy
-# correction (without it V does not follow the actor's returns; see benchmarks/RESULTS.md)
 Reacher-v5: &reacher
   n_timesteps: 50000
   policy: MlpPolicy
@@ -40,15 +32,8 @@ Reacher-v5: &reacher
   train_freq: 1
   noise_type: normal
   noise_std: 0.1
-  gradient_steps: 1
-  model_train_freq: 1
-  model_warmup_steps: 300
-  adversarial_weight: 0.1
-  transition_critic_steps: 1
-  policy_correction: true
   policy_kwargs:
     net_arch: [400, 300]
-    model_net_arch: [128, 128]
 
 # This package's reacher with three links: Reacher-v5's reward, one more joint
 PlanarReacher-v0:
@@ -56,8 +41,7 @@ PlanarReacher-v0:
   env_kwargs:
     n_links: 3
 
-# A balance task that ends by true terminations: the termination model's env (the settings of
-# Pendulum-v1 but its discount, SB3's default)
+# A balance task that ends by true terminations (the pole past 0.2 rad), SB3's discount
 InvertedPendulum-v5:
   n_timesteps: 20000
   policy: MlpPolicy
@@ -70,17 +54,10 @@ InvertedPendulum-v5:
   train_freq: 1
   noise_type: normal
   noise_std: 0.1
-  gradient_steps: 2
-  model_train_freq: 4
-  model_warmup_steps: 300
-  adversarial_weight: 0.1
-  transition_critic_steps: 1
   policy_kwargs:
     net_arch: [400, 300]
-    model_net_arch: [128, 128]
 
-# A second balance task that ends by true terminations (a double pendulum on a cart, the tip
-# below 1 m): the settings of InvertedPendulum-v5
+# A second one (a double pendulum on a cart, its tip below 1 m)
 InvertedDoublePendulum-v5:
   n_timesteps: 40000
   policy: MlpPolicy
@@ -93,11 +70,5 @@ InvertedDoublePendulum-v5:
   train_freq: 1
   noise_type: normal
   noise_std: 0.1
-  gradient_steps: 2
-  model_train_freq: 4
-  model_warmup_steps: 300
-  adversarial_weight: 0.1
-  transition_critic_steps: 1
   policy_kwargs:
     net_arch: [400, 300]
-    model_net_arch: [128, 128]

@@ -264,7 +264,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         net_arch: hidden layer sizes (each >= 1) of the actor and the critic: a list shared by
             both, or a dict ``{"pi": [...], "vf": [...]}`` (``"vf"``: V(s), there is no
             Q-network). Default ``[400, 300]`` (DDPG's).
-        model_net_arch: hidden layer sizes (each >= 1) of G, r, D_m and L. Default ``[256, 256]``.
+        model_net_arch: hidden layer sizes (each >= 1) of G, r, D_m and L. Default ``[128, 128]``.
         activation_fn: activation function of every network.
         model_learning_rate: learning rate of G, r, D_m and L (constant).
         use_transition_critic: whether to build D_m (the adversarial model stream).
@@ -339,7 +339,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         self.actor_arch = actor_arch
         self.critic_arch = critic_arch
         self.model_net_arch = (
-            [256, 256]
+            [128, 128]
             if model_net_arch is None
             else list(check_ints("model_net_arch", model_net_arch))
         )
