@@ -5,10 +5,11 @@ Each measurement is a fresh process (torch on one thread) running the code of on
 (``--code LABEL=DIR``: ``PYTHONPATH=DIR``, e.g. a ``git worktree`` of an older commit; default:
 this checkout, labelled ``now``), with that checkout's ``mbddpg_setup.make_model`` settings
 (the env recipe's shared ones; ModelBasedDDPG's own are that checkout's defaults, or what its
-recipe sets in older checkouts). A measurement: learn ``learning_starts`` + ``--settle`` steps untimed (the models' warm-up updates included), then
-time ``--steps`` more env steps of ``learn`` (``seconds_per_step``), then one call of ``train``
-making ``--updates`` gradient steps on the filled buffer (``seconds_per_update``: one gradient
-step of the actor and critic, with the model updates its settings make per gradient step).
+recipe sets in older checkouts). A measurement: learn ``learning_starts`` + ``--settle`` steps
+untimed (the models' warm-up updates included), then time ``--steps`` more env steps of
+``learn`` (``seconds_per_step``), then one call of ``train`` making ``--updates`` gradient
+steps on the filled buffer (``seconds_per_update``: one gradient step of the actor and critic,
+with the model updates its settings make per gradient step).
 DDPG is SB3's, the same in every checkout: it runs once per env and repeat, under the first
 ``--code``. Repeats interleave the checkouts, so that a change of the machine's load falls on
 all of them.

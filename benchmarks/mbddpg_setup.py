@@ -50,14 +50,16 @@ class EnvConfig:
 
     threshold: float  # mean return of a deterministic evaluation
     steps: int  # default training budget per run
+    eval_freq: int = 1000  # env steps between evaluations, about a tenth of DDPG's steps to it
     common: dict[str, Any] = field(default_factory=dict)  # given to DDPG and ModelBasedDDPG
     action_noise_std: float = 0.1
     make_kwargs: dict[str, Any] = field(default_factory=dict)  # for gym.make
     gym_id: str | None = None  # the registered id, where the benchmark's name is not it
 
 
-def env_config(gym_id: str, threshold: float) -> EnvConfig:
-    """The benchmark env ``gym_id`` with ``threshold``, its settings from its recipe: the
+def env_config(gym_id: str, threshold: float, eval_freq: int = 1000) -> EnvConfig:
+    """The benchmark env ``gym_id`` with ``threshold`` and ``eval_freq``, its settings from its
+    recipe: the
     budget (``n_timesteps``), the env's arguments (``env_kwargs``) and the shared settings.
 
     Raises:
@@ -80,6 +82,7 @@ def env_config(gym_id: str, threshold: float) -> EnvConfig:
     return EnvConfig(
         threshold=threshold,
         steps=entry["n_timesteps"],
+        eval_freq=eval_freq,
         common=common,
         action_noise_std=entry["noise_std"],
         make_kwargs=entry.get("env_kwargs", {}),
@@ -88,7 +91,7 @@ def env_config(gym_id: str, threshold: float) -> EnvConfig:
 
 
 ENVS: dict[str, EnvConfig] = {
-    "Pendulum-v1": env_config("Pendulum-v1", threshold=-200.0),
+    "Pendulum-v1": env_config("Pendulum-v1", threshold=-200.0, eval_freq=250),
     "Reacher-v5": env_config("Reacher-v5", threshold=-5.0),
     # This package's reacher with two links is Reacher-v5 (bit for bit); with three it has the
     # same reward and 0.2 m of arm, one more joint to coordinate and one more torque to pay for.
@@ -96,8 +99,12 @@ ENVS: dict[str, EnvConfig] = {
     # A balance task that ends by true terminations (the pole past 0.2 rad; 1000-step limit):
     # the termination model's env. SB3's DDPG with its defaults and noise 0.1 reaches a mean
     # return of 950 in about 9000 steps (issue 15).
-    "InvertedPendulum-v5": env_config("InvertedPendulum-v5", threshold=950.0),
-    "InvertedDoublePendulum-v5": env_config("InvertedDoublePendulum-v5", threshold=9000.0),
+    "InvertedPendulum-v5": env_config("InvertedPendulum-v5", threshold=950.0, eval_freq=500),
+    # Another: a double pendulum on a cart, the episode ending when its tip falls below 1 m. A
+    # return of 9000 is about 1000 steps balanced; DDPG's returns jump there from under 1000.
+    "InvertedDoublePendulum-v5": env_config(
+        "InvertedDoublePendulum-v5", threshold=9000.0, eval_freq=500
+    ),
 }
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {

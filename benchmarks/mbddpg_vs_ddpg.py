@@ -7,7 +7,8 @@ step per env step; ModelBasedDDPG's own settings are its constructor's defaults 
 (``--mbddpg-kwargs`` overrides them, for an ablation), their cost priced in by the seconds-per-step
 ratio. TD3 and SAC are the reference points with SB3's defaults (TD3 with the env's Gaussian
 noise). ``--common-kwargs`` overrides settings of every algorithm. Each run is evaluated every
-``--eval-freq`` env steps with deterministic actions:
+``--eval-freq`` env steps (by default the env's, about a tenth of DDPG's steps to the threshold)
+with deterministic actions:
 
 - ``steps_to_threshold``: the first evaluation step whose mean return reaches the env's
   threshold (null if none did);
@@ -243,7 +244,9 @@ def main() -> None:
     parser.add_argument("--algos", nargs="+", default=list(ALGORITHMS), choices=list(ALGORITHMS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--steps", type=int, help="env steps per run (default: per env)")
-    parser.add_argument("--eval-freq", type=int, default=1000)
+    parser.add_argument(
+        "--eval-freq", type=int, help="env steps between evaluations (default: per env)"
+    )
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument(
         "--stop-at-threshold",
@@ -280,7 +283,7 @@ def main() -> None:
                 algo=algo,
                 seed=seed,
                 steps=args.steps or ENVS[env_id].steps,
-                eval_freq=args.eval_freq,
+                eval_freq=args.eval_freq or ENVS[env_id].eval_freq,
                 eval_episodes=args.eval_episodes,
                 stop=args.stop_at_threshold,
                 common_kwargs=args.common_kwargs,
