@@ -15,7 +15,14 @@ from coachgan_sb3.coachgan import CoachGANStudent
 from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 TINY = dict(net_arch=[32, 32], model_net_arch=[32, 32])
-FAST = dict(learning_starts=100, batch_size=32, model_warmup_steps=20, policy_kwargs=TINY)
+# With the adversarial stream on (off by default), so that every model network is built
+FAST = dict(
+    learning_starts=100,
+    batch_size=32,
+    model_warmup_steps=20,
+    adversarial_weight=0.1,
+    policy_kwargs=TINY,
+)
 
 
 @pytest.fixture(autouse=True)

@@ -258,7 +258,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         model_learning_rate: float = 1e-3,
         model_train_freq: int = 1,
         model_warmup_steps: int = 200,
-        adversarial_weight: float = 0.1,
+        adversarial_weight: float = 0.0,
         policy_correction: bool = True,
         termination_model: bool = True,
         transition_critic_steps: int = 1,
