@@ -11,19 +11,19 @@ way Unity/Udacity do (:class:`coachgan_envs.reacher.unity.UnityScoreTracker`):
 - *Solved* at episode ``k`` (1-based) when ``k >= 100`` and the mean of episodes ``k-99 .. k``
   is at least 30; ``solved_episode`` is that ``k`` (Udacity's convention counts the same window).
 
-Matched settings (``unity_settings``): every algorithm gets Reacher-v5's matched settings
-(``mbddpg_setup.ENVS``, from ``coachgan_sb3/hyperparams/mbddpg.yml``: learning rate 1e-3, batch 256,
-tau 0.005, actor/critic ``[400, 300]``, Gaussian action noise 0.1) with the changes a 1000-step,
-20-arm task calls for: gamma 0.99 (the usual value for Unity's Reacher; 0.98 in ``mbddpg_vs_ddpg``
-suits 50-200-step episodes), a replay buffer of 1e6 transitions (50 episodes of 20 arms) and a
-warm-up of 300 uniformly random steps *per arm* (``learning_starts`` counts transitions, 20 of them
-per vectorised step). ``train_freq`` is one vectorised step (one step of every arm), with
-``gradient_steps`` per vectorised step as in ``mbddpg_vs_ddpg``'s reachers: 1 for every algorithm,
-ModelBasedDDPG with its models updated at each update and the critic's policy correction
-(Reacher-v5's recipe). One update per 20 transitions is already more than the "10 updates every 20
-steps" (0.5 per vectorised step) of the usual Udacity DDPG solutions, and about what a CPU affords:
-an episode is 1000 vectorised steps, so each update per step is 1000 updates per episode (stepping
-the 20 arms is under 2 ms of each step; RESULTS.md has the measured seconds per episode).
+Matched settings (``unity_settings``): DDPG and ModelBasedDDPG get Reacher-v5's shared settings
+(``mbddpg_setup.ENVS``, from ``coachgan_sb3/hyperparams/mbddpg.yml``: learning rate 1e-3, batch
+256, tau 0.005, actor/critic ``[400, 300]``, Gaussian action noise 0.1) with the changes a
+1000-step, 20-arm task calls for: gamma 0.99 (the usual value for Unity's Reacher; 0.98 in
+``mbddpg_vs_ddpg`` suits 50-200-step episodes), a replay buffer of 1e6 transitions (50 episodes of
+20 arms) and a warm-up of 300 uniformly random steps *per arm* (``learning_starts`` counts
+transitions, 20 of them per vectorised step). ``train_freq`` is one vectorised step (one step of
+every arm), with one gradient step per vectorised step; ModelBasedDDPG's own settings are its
+constructor's defaults, as in ``mbddpg_vs_ddpg`` (TD3 and SAC: SB3's defaults). One update per 20
+transitions is already more than the "10 updates every 20 steps" (0.5 per vectorised step) of the
+usual Udacity DDPG solutions, and about what a CPU affords: an episode is 1000 vectorised steps,
+so each update per step is 1000 updates per episode (stepping the 20 arms is under 2 ms of each
+step; RESULTS.md has the measured seconds per episode).
 ``--common-kwargs`` and ``--mbddpg-kwargs`` (JSON) override them.
 
 A run stops at the first of: solved, ``--max-episodes`` episodes, ``--max-minutes`` of
@@ -83,7 +83,7 @@ ACTION_NOISE_STD = REACHER.action_noise_std
 
 
 def unity_settings(arms: int) -> dict[str, Any]:
-    """The settings every algorithm gets for ``arms`` arms (see the module docstring)."""
+    """The shared settings for ``arms`` arms (see the module docstring)."""
     return dict(
         copy.deepcopy(REACHER.common),
         gamma=0.99,

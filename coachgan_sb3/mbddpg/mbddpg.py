@@ -147,6 +147,12 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     change), and the reward becomes L(s') - L(s), in place of the environment's
     (``demo_reward="replace"``) or added to it (``"add"``); the actor then uses L(G(s, a)) - L(s).
 
+    Defaults: one set for every env, measured on five benchmark envs (``benchmarks/RESULTS.md``,
+    "ModelBasedDDPG on one set of defaults"): one actor-critic update per env step with the
+    models updated at each, the critic's policy correction and the termination model on, the
+    adversarial stream off, model networks of [128, 128]. With torch on two threads a busy
+    2-core machine ran it about 10x slower than on one: call ``torch.set_num_threads(1)`` there.
+
     Args:
         policy: the policy model to use (only ``"MlpPolicy"``: observations must be a flat Box).
         env: the environment to learn from (if registered in Gym, can be str), with a
@@ -183,7 +189,11 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             critic and actor update, so that neither starts by following an untrained model (an
             int >= 0).
         adversarial_weight: weight (finite, >= 0) of the WGAN generator loss in G's loss;
-            ``0`` turns the adversarial stream off (no D_m is built or trained).
+            ``0`` (the default) turns the adversarial stream off (no D_m is built or trained).
+            The paper proposes it; at 0.1 on the five benchmark envs (five seeds each) it
+            reached the thresholds in the same median env steps as without it on four and in
+            more on one, at about 1.3x the time per step, and G's one-step error was no lower
+            (``benchmarks/RESULTS.md``).
         policy_correction: correct the critic's target from the replayed action a to the
             actor's: r + gamma * (1 - done) * V_target(s') + Q(s, pi(s)) - Q(s, a), with the
             model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) * V_target(G(s, a)). V then
