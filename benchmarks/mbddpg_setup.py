@@ -59,8 +59,8 @@ class EnvConfig:
 
 def env_config(gym_id: str, threshold: float, eval_freq: int = 1000) -> EnvConfig:
     """The benchmark env ``gym_id`` with ``threshold`` and ``eval_freq``, its settings from its
-    recipe: the
-    budget (``n_timesteps``), the env's arguments (``env_kwargs``) and the shared settings.
+    recipe: the budget (``n_timesteps``), the env's arguments (``env_kwargs``) and the shared
+    settings.
 
     Raises:
         ValueError: where the recipe sets anything else (ModelBasedDDPG's own settings are
