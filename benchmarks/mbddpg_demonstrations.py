@@ -80,10 +80,8 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3 import TD3
-from stable_baselines3.common.callbacks import CallbackList, StopTrainingOnRewardThreshold
 
 from benchmarks import gail_worker
-from benchmarks.callbacks import LearningTimer
 from benchmarks.figures import pyplot, save_figure
 from benchmarks.harness import (
     add_kwargs_option,
@@ -96,8 +94,8 @@ from benchmarks.harness import (
 )
 from benchmarks.imitation_venv import DEFAULT_PATH as IMITATION_VENV
 from benchmarks.imitation_venv import venv_python
-from benchmarks.mbddpg_setup import ENVS, make_env, make_model
-from benchmarks.mbddpg_vs_ddpg import TimedEvalCallback, median
+from benchmarks.mbddpg_setup import ENVS, make_model
+from benchmarks.mbddpg_vs_ddpg import learn_evaluated, median
 from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
 from coachgan_envs.atomic import atomic_write
 
@@ -362,17 +360,9 @@ def mbddpg_run(
     own = {**mbddpg_kwargs, "demonstrations": demonstrations, "demo_reward": "replace"}
     model = make_model(env_id, "ModelBasedDDPG", seed, common_kwargs, own)
     goal_return = r_random + GOAL * (r_expert - r_random)
-    timer = LearningTimer()
-    evaluation = TimedEvalCallback(
-        timer,
-        make_env(env_id, seed + 10_000),
-        n_eval_episodes=eval_episodes,
-        eval_freq=eval_freq,
-        deterministic=True,
-        verbose=0,
-        callback_on_new_best=StopTrainingOnRewardThreshold(goal_return) if stop else None,
+    evaluation, timer = learn_evaluated(
+        model, env_id, seed, steps, eval_freq, eval_episodes, goal_return if stop else None
     )
-    model.learn(steps, callback=CallbackList([timer, evaluation]))
     result = goal_result(evaluation.curve, evaluation.seconds, r_random, r_expert)
     return {**result, "seconds_per_step": timer.seconds_per_step()}
 

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import (
     CallbackList,
     EvalCallback,
@@ -103,6 +104,33 @@ class TimedEvalCallback(EvalCallback):
         return go_on
 
 
+def learn_evaluated(
+    model: BaseAlgorithm,
+    env_id: str,
+    seed: int,
+    steps: int,
+    eval_freq: int,
+    eval_episodes: int,
+    stop_at: float | None,
+) -> tuple[TimedEvalCallback, LearningTimer]:
+    """``model.learn(steps)`` with ``eval_episodes`` deterministic episodes every ``eval_freq``
+    env steps on an ``env_id`` env seeded ``seed + 10_000``, timed; with ``stop_at``, the run
+    ends at the first evaluation whose mean return reaches it."""
+    timer = LearningTimer()
+    evaluation = TimedEvalCallback(
+        timer,
+        make_env(env_id, seed + 10_000),
+        n_eval_episodes=eval_episodes,
+        eval_freq=eval_freq,
+        deterministic=True,
+        verbose=0,
+        # A new best that reaches stop_at ends the run: the first evaluation reaching it
+        callback_on_new_best=None if stop_at is None else StopTrainingOnRewardThreshold(stop_at),
+    )
+    model.learn(steps, callback=CallbackList([timer, evaluation]))
+    return evaluation, timer
+
+
 def one_step_error(model: ModelBasedDDPG, env_id: str, seed: int, n: int) -> float:
     """G's error on ``n`` fresh transitions of the trained actor with its exploration noise:
     the mean squared error of the predicted change of state, in the replay buffer's standard
@@ -153,18 +181,9 @@ def run(
     model = make_model(env_id, algo, seed, common_kwargs, mbddpg_kwargs)
     if log_dir is not None:
         model.set_logger(run_logger(log_dir))
-    timer = LearningTimer()
-    evaluation = TimedEvalCallback(
-        timer,
-        make_env(env_id, seed + 10_000),
-        n_eval_episodes=eval_episodes,
-        eval_freq=eval_freq,
-        deterministic=True,
-        verbose=0,
-        # A new best that reaches the threshold ends the run: the first evaluation reaching it
-        callback_on_new_best=StopTrainingOnRewardThreshold(threshold) if stop else None,
+    evaluation, timer = learn_evaluated(
+        model, env_id, seed, steps, eval_freq, eval_episodes, threshold if stop else None
     )
-    model.learn(steps, callback=CallbackList([timer, evaluation]))
     reached = [i for i, (_, ret) in enumerate(evaluation.curve) if ret >= threshold]
     return {
         "steps_to_threshold": evaluation.curve[reached[0]][0] if reached else None,
