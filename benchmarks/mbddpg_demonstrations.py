@@ -326,6 +326,11 @@ def normalised(value: float, r_random: float, r_expert: float) -> float:
     return (value - r_random) / (r_expert - r_random)
 
 
+def goal_return(r_random: float, r_expert: float) -> float:
+    """The return whose :func:`normalised` value is :data:`GOAL`."""
+    return r_random + GOAL * (r_expert - r_random)
+
+
 def goal_result(
     returns: list[list[float]], seconds: list[float], r_random: float, r_expert: float
 ) -> dict[str, Any]:
@@ -359,9 +364,14 @@ def mbddpg_run(
     on the env's own reward; ``stop`` ends it at the first evaluation at the goal."""
     own = {**mbddpg_kwargs, "demonstrations": demonstrations, "demo_reward": "replace"}
     model = make_model(env_id, "ModelBasedDDPG", seed, common_kwargs, own)
-    goal_return = r_random + GOAL * (r_expert - r_random)
     evaluation, timer = learn_evaluated(
-        model, env_id, seed, steps, eval_freq, eval_episodes, goal_return if stop else None
+        model,
+        env_id,
+        seed,
+        steps,
+        eval_freq,
+        eval_episodes,
+        goal_return(r_random, r_expert) if stop else None,
     )
     result = goal_result(evaluation.curve, evaluation.seconds, r_random, r_expert)
     return {**result, "seconds_per_step": timer.seconds_per_step()}
@@ -385,7 +395,6 @@ def gail_run(
     Raises:
         RuntimeError: where the worker fails, with the end of what it printed.
     """
-    goal_return = r_random + GOAL * (r_expert - r_random)
     with tempfile.TemporaryDirectory() as tmp:
         result_file = Path(tmp) / "gail.json"
         command = [
@@ -394,7 +403,7 @@ def gail_run(
             *("--demonstrations", demonstrations, "--env", env_id, "--seed", str(seed)),
             *("--steps", str(steps), "--eval-freq", str(eval_freq)),
             *("--eval-episodes", str(eval_episodes), "--settings", json.dumps(settings)),
-            *(("--goal-return", str(goal_return)) if stop else ()),
+            *(("--goal-return", str(goal_return(r_random, r_expert))) if stop else ()),
             *("--out", str(result_file)),
         ]
         # One thread, as the study's other runs; no progress bars in the captured output
@@ -647,7 +656,7 @@ def main() -> None:
             }
         envs[env_id] = {
             **{k: ref[k] for k in ("R_random", "R_expert")},
-            "goal_return": ref["R_random"] + GOAL * (ref["R_expert"] - ref["R_random"]),
+            "goal_return": goal_return(ref["R_random"], ref["R_expert"]),
             **{k: v for k, v in ref.items() if k not in ("R_random", "R_expert")},
             "methods": methods,
         }
