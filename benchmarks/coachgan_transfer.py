@@ -3,7 +3,8 @@
 For every seed: train the 4-joint PPO expert on Tennis2D (pose control), record its ISV
 dataset, train the teacher (conditional WGAN-GP on bat positions at contact) and the rebound
 teacher (on rebound velocities predicted from bat positions by a predictor fitted on held-bat
-replays of the expert's contacts), then train 5-joint students with
+replays of the expert's contacts and on bat positions that miss the ball, far from its path and
+just beside it), then train 5-joint students with
 the three ISV maps of the paper (actual kinematics, approximated kinematics, ball rebound
 speed), none of which ever steps its env. Compared with the untrained student and the
 fake-expert generator (its bat positions reached by the expert's arm); with ``--baselines``
@@ -80,6 +81,7 @@ from coachgan_sb3.coachgan.tennis.evaluation import (
 )
 from coachgan_sb3.coachgan.tennis.expert import train_expert
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds, record_isv
+from coachgan_sb3.coachgan.tennis.isv_maps import near_misses
 
 STUDENT_JOINTS = 5
 EXPERT_JOINTS = 4
@@ -224,6 +226,13 @@ def _run_seed(
     log(f"[seed {seed}] rebound predictor")
     with clock("rebound predictor: replays and fit"):
         rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
+        misses = near_misses(
+            arm4,
+            rebounds.condition,
+            rebounds.contact_joint_angles,
+            np.random.default_rng(seed),
+            len(rebounds),
+        )
         predictor = ReboundPredictor()
         extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
             predictor.fit,
@@ -231,7 +240,9 @@ def _run_seed(
             rebounds.bat_position,
             rebounds.rebound_velocity,
             seed=seed,
+            misses=misses,
         )
+        extra["rebound_predictor"]["near_misses"] = len(misses[0])
 
     log(
         f"[seed {seed}] teachers: {preset.teacher_members} starts x {preset.teacher_steps} steps "

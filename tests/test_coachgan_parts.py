@@ -9,6 +9,7 @@ import torch
 
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv
 from coachgan_envs.tennis.interception import ball_paths
+from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_sb3.coachgan import (
     AnalyticFK,
     ConditionalWGANGP,
@@ -18,7 +19,11 @@ from coachgan_sb3.coachgan import (
     fit_teachers,
     load_teacher,
 )
-from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor, free_flight_misses
+from coachgan_sb3.coachgan.tennis.isv_maps import (
+    ReboundPredictor,
+    free_flight_misses,
+    near_misses,
+)
 from coachgan_sb3.serialization import build_module, load_module, module_spec, save_module
 
 
@@ -298,6 +303,16 @@ def test_rebound_predictor_fits_recorded_contacts():
         predictor.fit(c[:5], p[:5], v[:5])
 
 
+def flight_distances(c: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``(K, B)`` distances of each ball centre to bat centre ``p`` along its free flight,
+    infinite once the ball has landed or left the court."""
+    court = Court()
+    paths = ball_paths(c, court, 750)
+    r = court.ball_radius
+    landed = np.logical_or.accumulate((paths[..., 1] < r) | (paths[..., 0] > court.width - r))
+    return np.where(landed, np.inf, np.linalg.norm(paths - p, axis=-1))
+
+
 def test_free_flight_misses_keep_clear_of_the_ball():
     rng = np.random.default_rng(0)
     conditions = LaunchRanges().sample(rng, 50)
@@ -305,13 +320,52 @@ def test_free_flight_misses_keep_clear_of_the_ball():
     c, p, v = free_flight_misses(conditions, positions, rng, 200)
     assert len(c) == len(p) == len(v) > 100
     court = Court()
-    paths = ball_paths(c, court, 750)
-    distance = np.linalg.norm(paths - p, axis=-1)
+    distance = flight_distances(c, p)
     assert distance.min() > 0.2
     # The label is the ball's own velocity at its closest approach: vx unchanged, vy falling.
     k = distance.argmin(axis=0)
     np.testing.assert_allclose(v[:, 0], c[:, 2])
     np.testing.assert_allclose(v[:, 1], c[:, 3] - court.gravity * (k + 1) * court.substep_dt)
+
+
+def test_near_misses_pass_beside_the_ball_untouched():
+    rng = np.random.default_rng(0)
+    arm, court = ArmSpec.default(4), Court()
+    launches = LaunchRanges().sample(rng, 60)
+    poses, found = find_intercepting_poses(arm, launches, rng)
+    c, p, v = near_misses(arm, launches[found], poses[found], rng, 400)
+    assert 40 < len(c) < 400 and p.shape == v.shape == (len(c), 2)
+    distance = flight_distances(c, p)
+    # Closer to the flight than far misses may go, yet never touching the bat
+    closest = distance.min(axis=0)
+    assert np.mean(closest < 0.2) > 0.25
+    assert closest.min() > arm.tool_radius + court.ball_radius
+    k = distance.argmin(axis=0)
+    np.testing.assert_allclose(v[:, 0], c[:, 2])
+    np.testing.assert_allclose(v[:, 1], c[:, 3] - court.gravity * (k + 1) * court.substep_dt)
+
+
+def test_rebound_predictor_learns_given_misses():
+    # Contacts bounce the ball back; misses leave it going: a predictor fitted with the misses
+    # answers their velocity where one fitted on contacts alone extrapolates a rebound.
+    rng = np.random.default_rng(0)
+    c = rng.uniform(0, 1, (1200, 5))
+    p = rng.uniform(0, 1, (1200, 2))
+    rebound = np.stack([-c[:, 2], c[:, 3]], axis=1)
+    miss = p[:, 0] > 0.7
+    contacts = (c[~miss], p[~miss], rebound[~miss])
+    misses = (c[miss], p[miss], c[miss, 2:4])
+    errors = {}
+    for name, extra in (("contacts only", None), ("with misses", misses)):
+        torch.manual_seed(0)
+        predictor = ReboundPredictor(hidden=(64, 64))
+        predictor.fit(*contacts, n_steps=1500, seed=0, miss_fraction=0.0, misses=extra)
+        with torch.no_grad():
+            guess = predictor(torch.as_tensor(misses[0]), torch.as_tensor(misses[1])).numpy()
+        errors[name] = np.linalg.norm(guess - misses[2], axis=1).mean()
+    assert errors["with misses"] < 0.25 * errors["contacts only"]
+    with pytest.raises(ValueError, match="misses must be"):
+        predictor.fit(*contacts, n_steps=10, misses=(c[:5], p[:4], rebound[:5]))
 
 
 def test_module_specs_rebuild_every_isv_map(tmp_path):

@@ -11,9 +11,26 @@ import numpy as np
 import torch
 from torch import nn
 
+from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import Court
-from coachgan_envs.tennis.interception import ball_paths, flight_substeps
+from coachgan_envs.tennis.interception import ball_paths, check_interception, flight_substeps
 from coachgan_sb3.nn import Standardizer, as_float_tensor, fit_regression, mlp
+
+
+def _closest_approach(
+    conditions: np.ndarray, bat_positions: np.ndarray, court: Court
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ball's free flight against still bat centres, up to where it lands or leaves the
+    court: each launch's closest distance to its bat centre, and the ball's velocity there,
+    shapes ``(B,)`` and ``(B, 2)``."""
+    path = ball_paths(conditions, court, flight_substeps(court))  # (K, B, 2): an episode's flight
+    r = court.ball_radius
+    ended = np.logical_or.accumulate((path[..., 1] < r) | (path[..., 0] > court.width - r))
+    dist = np.where(ended, np.inf, np.linalg.norm(path - bat_positions, axis=-1))
+    k = dist.argmin(axis=0)
+    t = (k + 1) * court.substep_dt
+    velocity = np.stack([conditions[:, 2], conditions[:, 3] - court.gravity * t], axis=1)
+    return dist[k, np.arange(len(k))], velocity
 
 
 def free_flight_misses(
@@ -35,25 +52,52 @@ def free_flight_misses(
     court = court or Court()
     low, high = bat_positions.min(axis=0), bat_positions.max(axis=0)
     low, high = 1.5 * low - 0.5 * high, 1.5 * high - 0.5 * low
-    picks = rng.integers(len(conditions), size=2 * n)
-    c = conditions[picks]
+    c = conditions[rng.integers(len(conditions), size=2 * n)]
     p = rng.uniform(low, high, size=(2 * n, 2))
-    path = ball_paths(c, court, flight_substeps(court))  # (K, 2n, 2): an episode's flight
-    dist = np.linalg.norm(path - p, axis=-1)
-    k = dist.argmin(axis=0)
-    miss = dist[k, np.arange(2 * n)] > clearance
-    t = (k + 1) * court.substep_dt
-    v = np.stack([c[:, 2], c[:, 3] - court.gravity * t], axis=1)
+    dist, v = _closest_approach(c, p, court)
+    miss = dist > clearance
     return c[miss][:n], p[miss][:n], v[miss][:n]
+
+
+def near_misses(
+    arm: ArmSpec,
+    conditions: np.ndarray,
+    contact_poses: np.ndarray,
+    rng: np.random.Generator,
+    n: int,
+    pose_noise: float = 0.1,
+    court: Court | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Up to ``n`` bat positions just beside the ball's path, with its velocity as it passes.
+
+    The expert's contact poses (radians) are perturbed by Gaussian noise of ``pose_noise`` rad
+    per joint and held still against their launches; the poses whose arm the ball's free flight
+    never touches (:func:`~coachgan_envs.tennis.interception.check_interception`) are misses
+    where a bat centre comes closer to the path than :func:`free_flight_misses` goes, the band
+    where a predictor fitted on contacts and far misses must interpolate. Returns
+    ``(conditions, bat_positions, velocities)``.
+    """
+    court = court or Court()
+    picks = rng.integers(len(conditions), size=n)
+    c = np.asarray(conditions, dtype=np.float64)[picks]
+    q = arm.clip(np.asarray(contact_poses)[picks] + rng.normal(0.0, pose_noise, (n, arm.n_joints)))
+    untouched = check_interception(arm, q, c, court).contact_substep < 0
+    c, p = c[untouched], arm.tool_position(q[untouched])
+    return c, p, _closest_approach(c, p, court)[1]
 
 
 class ReboundPredictor(nn.Module):
     """Predicts the ball's velocity just after bat contact from ``(condition, bat position)``.
 
-    Fitted on recorded contacts, and (``miss_fraction > 0``) on bat positions that miss the
-    ball, labelled with the ball's unchanged velocity (:func:`free_flight_misses`): trained on
-    contacts alone it answers a plausible rebound for any bat position, even one the ball never
-    reaches, and a student learning through it is rewarded for bats beside the path.
+    Fitted on recorded contacts, and on bat positions that miss the ball, labelled with the
+    ball's unchanged velocity: far from its path (``miss_fraction > 0``,
+    :func:`free_flight_misses`) and, given as ``misses``, just beside it
+    (:func:`near_misses`). Trained on contacts alone it answers a plausible rebound for any bat
+    position, even one the ball never reaches, and a student learning through it is rewarded
+    for bats beside the path. Far misses alone leave the band within 0.2 m of the path to
+    interpolation, and students found bats there: on the tennis study's seed 7 (four student
+    starts, ``benchmarks/RESULTS.md``) 20-80 of their 500 held-out launches ended with no contact
+    at all, and 6-14 with the near misses added.
 
     Args:
         condition_dim: size of the condition (5 for Tennis2D).
@@ -90,10 +134,12 @@ class ReboundPredictor(nn.Module):
         val_fraction: float = 0.2,
         miss_fraction: float = 0.5,
         seed: int = 0,
+        misses: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> dict[str, float]:
-        """Fit on recorded contacts (plus ``miss_fraction`` times as many misses); returns the
-        validation error on held-out contacts in m/s (``mean_error``, ``p95_error``) and their
-        mean speed (``mean_speed``)."""
+        """Fit on recorded contacts (plus ``miss_fraction`` times as many far misses, and the
+        rows of ``misses``, e.g. :func:`near_misses`' ``(conditions, bat_positions,
+        velocities)``, in training only); returns the validation error on held-out contacts in
+        m/s (``mean_error``, ``p95_error``) and their mean speed (``mean_speed``)."""
         c, p, v = (as_float_tensor(a) for a in (conditions, bat_positions, rebound_velocities))
         n = c.shape[0]
         if n < 10 or p.shape != (n, 2) or v.shape != (n, 2) or c.shape[1] != self.condition_dim:
@@ -118,6 +164,17 @@ class ReboundPredictor(nn.Module):
                 torch.cat([t, as_float_tensor(e)]) for t, e in zip((c, p, v), extra, strict=True)
             )
             train = torch.cat([train, torch.arange(n, c.shape[0])])
+        if misses is not None:
+            extra = [as_float_tensor(a) for a in misses]
+            m = extra[0].shape[0]
+            if [tuple(a.shape) for a in extra] != [(m, self.condition_dim), (m, 2), (m, 2)]:
+                raise ValueError(
+                    f"misses must be (conditions (m, {self.condition_dim}), bat positions (m, 2), "
+                    f"velocities (m, 2)), got shapes {[tuple(a.shape) for a in extra]}"
+                )
+            start = c.shape[0]
+            c, p, v = (torch.cat([t, e]) for t, e in zip((c, p, v), extra, strict=True))
+            train = torch.cat([train, torch.arange(start, c.shape[0])])
         self.condition_norm.fit(c[train])
         self.position_norm.fit(p[train])
         self.output_norm.fit(v[train])
