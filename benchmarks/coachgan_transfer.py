@@ -112,14 +112,15 @@ PRESETS = {
         teacher_members=2,
         held_out=50,
     ),
-    # The README's main job: the full preset's expert (600k steps left seed 0 at 0.922), with
-    # smaller teacher and student runs and without the baselines, to finish in about 10 minutes.
+    # The README's main job: the full preset's expert and students, with a smaller ISV dataset
+    # and teacher runs, and without the baselines. Students of 1500 steps had not converged: on
+    # seed 7 the actual-kinematics student reached 0.932, the same start 0.966 at 3000 steps.
     "small": Preset(
         seeds=1,
         expert_steps=800_000,
         isv_episodes=2000,
         teacher_steps=1500,
-        student_steps=1500,
+        student_steps=3000,
         baselines=False,
     ),
     "full": Preset(

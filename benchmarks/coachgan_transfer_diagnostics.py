@@ -35,7 +35,7 @@ from coachgan_envs.tennis.interception import check_interception
 from coachgan_sb3 import CoachGANStudent
 
 #: The study's held-out launches and student training (benchmarks.coachgan_transfer).
-HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 1500
+HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 3000
 #: Validation launches for the teacher's verdict, apart from the held-out ones.
 VALIDATION_SEED = 777
 KINDS = ("actual_kinematics", "approximated_kinematics", "rebound_speed")
