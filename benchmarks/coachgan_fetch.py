@@ -23,7 +23,8 @@ observation key as the zoo's ``normalize: True`` (the reward, in [-1, 0], left a
 Baseline, per arm: SAC + HER from scratch on that arm's ``ArmReach3D-v0`` (sparse reward, the
 expert's recipe and normalisation), for the wall time the transfer took for that arm (ISV
 dataset + teacher + that student), the making of its env and model included
-(:class:`~benchmarks.callbacks.TimeBudget` for the rest). The env is not a
+(:class:`~benchmarks.callbacks.TimeBudget` for the rest); two at a time, one on each core,
+the first starting on the second core as soon as its student is done. The env is not a
 GoalEnv, so :class:`GoalArmReach3D` presents it as one to HER: ``observation`` the joints' cos,
 sin and speeds, ``achieved_goal`` the tool, ``desired_goal`` the goal, FetchReach's sparse
 reward as ``compute_reward``.
@@ -59,6 +60,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -89,7 +91,14 @@ from benchmarks.harness import (
     timed,
     write_json,
 )
-from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
+from benchmarks.sweep import (
+    InlineExecutor,
+    Run,
+    SweepOptions,
+    add_sweep_options,
+    run_grid,
+    second_core,
+)
 from coachgan_envs.arm3d import SHIPPED_ARMS
 from coachgan_envs.atomic import atomic_write
 from coachgan_envs.reacher.reach3d import (
@@ -406,64 +415,78 @@ def run_seed(seed: int, preset: dict, out: str) -> dict:
 
     figure = {"held": held[:FIGURE_GOALS].tolist(), "students": {}}
     extra["transfer_seconds"], extra["baseline_steps"] = {}, {}
-    for arm_name in STUDENT_ARMS:
-        env = gym.make(STUDENT_ENV_ID, arm=arm_name)
-        arm = env.unwrapped.arm
-        copies = [env] + [gym.make(STUDENT_ENV_ID, arm=arm_name) for _ in range(1, PLAY_ENVS)]
-        copies = copies[: min(PLAY_ENVS, len(held))]
-        name = f"student_{arm_name}"
-        with clock("students: untrained"):
-            untrained = teach_student(env, teacher, "analytic", n_steps=0, seed=seed)
-        with clock("students: scoring"):
-            results[f"untrained_{name}"], _ = score_student(untrained, arm, copies, held, seed)
-        seconds[f"untrained_{name}"] = 0.0
-        log(
-            f"[seed {seed}] {name} ({arm.n_joints} joints): {preset.restarts} starts x "
-            f"{preset.screen_steps} steps, the best to {preset.student_steps}"
-        )
-        with clock("students: training"):
-            student, seconds[name] = timed(
-                teach_student,
-                env,
-                teacher,
-                "analytic",
-                n_steps=preset.student_steps,
-                seed=seed,
-                restarts=preset.restarts,
-                screen_steps=preset.screen_steps,
+    # SAC + HER from scratch per arm, for that arm's transfer time, shares the two cores: the
+    # second core takes the first, third, ... arm's baseline as soon as its student is done,
+    # this process the others once the students are.
+    here = InlineExecutor()
+    with second_core() as worker:
+        jobs: dict[str, Future] = {}  # arm -> its baseline's scores, steps and seconds
+        for k, arm_name in enumerate(STUDENT_ARMS):
+            env = gym.make(STUDENT_ENV_ID, arm=arm_name)
+            arm = env.unwrapped.arm
+            copies = [env] + [gym.make(STUDENT_ENV_ID, arm=arm_name) for _ in range(1, PLAY_ENVS)]
+            copies = copies[: min(PLAY_ENVS, len(held))]
+            name = f"student_{arm_name}"
+            with clock("students: untrained"):
+                untrained = teach_student(env, teacher, "analytic", n_steps=0, seed=seed)
+            with clock("students: scoring"):
+                results[f"untrained_{name}"], _ = score_student(untrained, arm, copies, held, seed)
+            seconds[f"untrained_{name}"] = 0.0
+            log(
+                f"[seed {seed}] {name} ({arm.n_joints} joints): {preset.restarts} starts x "
+                f"{preset.screen_steps} steps, the best to {preset.student_steps}"
             )
-        with clock("students: scoring"):
-            results[name], played = score_student(student, arm, copies, held, seed)
-        figure["students"][arm_name] = {
-            "n_joints": arm.n_joints,
-            "reached": played.reached[:FIGURE_GOALS].tolist(),
-            "success": played.success[:FIGURE_GOALS].tolist(),
-        }
-        log(f"  {name}: {results[name]} in {seconds[name]:.1f} s")
+            with clock("students: training"):
+                student, seconds[name] = timed(
+                    teach_student,
+                    env,
+                    teacher,
+                    "analytic",
+                    n_steps=preset.student_steps,
+                    seed=seed,
+                    restarts=preset.restarts,
+                    screen_steps=preset.screen_steps,
+                )
+            with clock("students: scoring"):
+                results[name], played = score_student(student, arm, copies, held, seed)
+            figure["students"][arm_name] = {
+                "n_joints": arm.n_joints,
+                "reached": played.reached[:FIGURE_GOALS].tolist(),
+                "success": played.success[:FIGURE_GOALS].tolist(),
+            }
+            log(f"  {name}: {results[name]} in {seconds[name]:.1f} s")
 
-        transfer = seconds["isv_dataset"] + seconds["teacher"] + seconds[name]
-        extra["transfer_seconds"][arm_name] = transfer
-        baseline = f"sac_her_scratch_{arm_name}"
-        log(f"[seed {seed}] {baseline}: SAC + HER from scratch for {transfer:.1f} s")
-        with clock("baselines: training"):
-            scratch, seconds[baseline] = timed(
-                train_sac_her,
-                STUDENT_ENV_ID,
-                10**9,
-                seed,
-                seconds=transfer,
-                arm=arm_name,
-            )
-        extra["baseline_steps"][arm_name] = int(scratch.num_timesteps)
-        with clock("baselines: scoring"):
-            goal_copies = [goal_arm_env(arm_name) for _ in copies]
-            played = play(
-                goal_copies, len(held), policy_actions(scratch), arm_outcome, HELD_OUT_SEED, held
-            )
-        results[baseline] = played.scores()
-        log(f"  {baseline}: {results[baseline]} after {scratch.num_timesteps} steps")
+            transfer = seconds["isv_dataset"] + seconds["teacher"] + seconds[name]
+            extra["transfer_seconds"][arm_name] = transfer
+            if k % 2 == 0:
+                jobs[arm_name] = worker.submit(sac_her_baseline, arm_name, seed, transfer, held)
+        with clock("baselines (two at a time)"):
+            for arm_name in STUDENT_ARMS:
+                if arm_name not in jobs:
+                    transfer = extra["transfer_seconds"][arm_name]
+                    jobs[arm_name] = here.submit(sac_her_baseline, arm_name, seed, transfer, held)
+            for arm_name in STUDENT_ARMS:
+                baseline = f"sac_her_scratch_{arm_name}"
+                scores, steps, seconds[baseline] = jobs[arm_name].result()
+                results[baseline], extra["baseline_steps"][arm_name] = scores, steps
+                log(
+                    f"  {baseline}: {scores} after {steps} steps in "
+                    f"{extra['transfer_seconds'][arm_name]:.1f} s (the transfer's)"
+                )
     extra["stage_seconds"] = clock.seconds
     return {"results": results, "seconds": seconds, "extra": extra, "figure": figure}
+
+
+def sac_her_baseline(
+    arm_name: str, seed: int, seconds: float, goals: np.ndarray
+) -> tuple[dict[str, float], int, float]:
+    """SAC + HER from scratch on arm ``arm_name``'s env for ``seconds`` of wall time (one torch
+    thread), scored on ``goals`` acting every step: its scores, env steps and seconds."""
+    torch.set_num_threads(1)
+    model, took = timed(train_sac_her, STUDENT_ENV_ID, 10**9, seed, seconds=seconds, arm=arm_name)
+    copies = [goal_arm_env(arm_name) for _ in range(min(PLAY_ENVS, len(goals)))]
+    played = play(copies, len(goals), policy_actions(model), arm_outcome, HELD_OUT_SEED, goals)
+    return played.scores(), int(model.num_timesteps), took
 
 
 def score_student(

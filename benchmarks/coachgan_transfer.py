@@ -27,9 +27,8 @@ as one-CPU Ray tasks (``--serial``: one after another, each with its worker), ea
 
 from __future__ import annotations
 
-import multiprocessing
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -54,12 +53,12 @@ from benchmarks.harness import (
     write_json,
 )
 from benchmarks.sweep import (
-    InlineExecutor,
     Run,
     SweepOptions,
     add_sweep_options,
     in_one_cpu_task,
     run_grid,
+    second_core,
 )
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv, max_episode_steps
 from coachgan_envs.tennis.interception import ball_paths
@@ -144,14 +143,6 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
         torch.manual_seed(torch_seed)
         result, seconds = in_worker(model.fit, *args, **kwargs)
     return model, result, seconds
-
-
-def second_core() -> Executor:
-    """Where ``in_worker`` runs: a worker process on the second core, or this process when
-    the run is a sweep's one-CPU task (:func:`benchmarks.sweep.in_one_cpu_task`)."""
-    if in_one_cpu_task():
-        return InlineExecutor()
-    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
 
 
 def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:

@@ -29,13 +29,14 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import multiprocessing
 import os
 import signal
 import socket
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -105,6 +106,15 @@ class InlineExecutor(Executor):
         except BaseException as err:  # handed to the caller through future.result()
             future.set_exception(err)
         return future
+
+
+def second_core() -> Executor:
+    """Where a run puts the work that can go beside its own: a worker process (spawned, so it
+    starts clean) on the second core, or this process when the run is a sweep's one-CPU task
+    (:func:`in_one_cpu_task`), where what is submitted runs at once."""
+    if in_one_cpu_task():
+        return InlineExecutor()
+    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
 
 
 def add_sweep_options(parser: argparse.ArgumentParser) -> None:
