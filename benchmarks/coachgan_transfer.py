@@ -61,6 +61,7 @@ from benchmarks.sweep import (
     second_core,
 )
 from coachgan_envs import ArmSpec, Court, LaunchRanges, Tennis2DEnv, max_episode_steps
+from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.tennis.interception import ball_paths
 from coachgan_sb3 import (
     AnalyticFK,
@@ -145,6 +146,32 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
     return model, result, seconds
 
 
+def fit_rebound_predictor(
+    rebounds: ISVDataset, seed: int, near: bool = True
+) -> tuple[ReboundPredictor, dict[str, float]]:
+    """A :class:`ReboundPredictor` fitted on the expert's held-bat ``rebounds``
+    (:func:`held_bat_rebounds`), on far misses and, with ``near``, on as many near-miss draws
+    (:func:`near_misses`, the expert's contact poses perturbed); with its fit report."""
+    misses = None
+    if near:
+        misses = near_misses(
+            ArmSpec.default(EXPERT_JOINTS),
+            rebounds.condition,
+            rebounds.contact_joint_angles,
+            np.random.default_rng(seed),
+            len(rebounds),
+        )
+    predictor = ReboundPredictor()
+    report = predictor.fit(
+        rebounds.condition,
+        rebounds.bat_position,
+        rebounds.rebound_velocity,
+        seed=seed,
+        misses=misses,
+    )
+    return predictor, {**report, "near_misses": 0 if misses is None else len(misses[0])}
+
+
 def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:
     """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
     results, seconds and extras; with ``figures`` it also draws the figures of its models
@@ -218,23 +245,9 @@ def _run_seed(
     log(f"[seed {seed}] rebound predictor")
     with clock("rebound predictor: replays and fit"):
         rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
-        misses = near_misses(
-            arm4,
-            rebounds.condition,
-            rebounds.contact_joint_angles,
-            np.random.default_rng(seed),
-            len(rebounds),
+        (predictor, extra["rebound_predictor"]), seconds["rebound_predictor"] = timed(
+            fit_rebound_predictor, rebounds, seed
         )
-        predictor = ReboundPredictor()
-        extra["rebound_predictor"], seconds["rebound_predictor"] = timed(
-            predictor.fit,
-            rebounds.condition,
-            rebounds.bat_position,
-            rebounds.rebound_velocity,
-            seed=seed,
-            misses=misses,
-        )
-        extra["rebound_predictor"]["near_misses"] = len(misses[0])
 
     log(
         f"[seed {seed}] teachers: {preset.teacher_members} starts x {preset.teacher_steps} steps "

@@ -15,10 +15,17 @@ A verdict above 1 with a low interception says the teacher is misled (it prefers
 not intercept); equal verdicts with different interceptions say it cannot tell the students
 apart; a low verdict that restarts lift says the student's start was at fault.
 
+``--refit-rebound far near`` also fits the rebound predictor and teacher again from the run's
+ISV dataset, with far misses only and with the near misses too (the study's), and diagnoses
+their rebound students: whether the predictor's blind spot beside the ball's path is what
+the students' no-contact misses come from.
+
 Writes ``OUT/diagnostics.json``. Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer
     python -m benchmarks.coachgan_transfer_diagnostics --run runs/transfer/seed0 --out runs/diag
+    python -m benchmarks.coachgan_transfer_diagnostics --run runs/transfer/seed0 --out runs/diag \
+        --kinds rebound_speed --refit-rebound far near
 """
 
 from __future__ import annotations
@@ -29,27 +36,44 @@ import numpy as np
 import torch
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from benchmarks.coachgan_transfer import (
+    EXPERT_JOINTS,
+    HELD_OUT_SEED,
+    PRESETS,
+    REBOUND_TEACHER_SEED_OFFSET,
+    STUDENT_JOINTS,
+    fit_rebound_predictor,
+)
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
-from coachgan_envs import LaunchRanges, Tennis2DEnv
+from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
+from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.tennis.interception import check_interception
-from coachgan_sb3 import CoachGANStudent
+from coachgan_sb3 import AnalyticFK, CoachGANStudent, ISVChain
+from coachgan_sb3.coachgan.teacher import Teacher, fit_teachers
+from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
 
-#: The study's held-out launches and student training (benchmarks.coachgan_transfer).
-HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 3000
+#: The main job's held-out launches and student training (benchmarks.coachgan_transfer).
+HELD_OUT, STUDENT_STEPS = PRESETS["small"].held_out, PRESETS["small"].student_steps
 #: Validation launches for the teacher's verdict, apart from the held-out ones.
 VALIDATION_SEED = 777
 KINDS = ("actual_kinematics", "approximated_kinematics", "rebound_speed")
 
 
 def diagnose(
-    saved: CoachGANStudent, student_seed: int, steps: int, held: np.ndarray, validation: np.ndarray
+    teacher: Teacher,
+    isv_map: torch.nn.Module,
+    arm: ArmSpec,
+    student_seed: int,
+    steps: int,
+    held: np.ndarray,
+    validation: np.ndarray,
 ) -> dict[str, float]:
-    """A student of ``saved``'s arm, teacher and ISV map, trained from ``student_seed``."""
-    env = Tennis2DEnv(n_joints=saved.arm.n_joints, control="pose")
+    """A student of ``arm`` taught by ``teacher`` through ``isv_map``, from ``student_seed``."""
+    env = Tennis2DEnv(n_joints=arm.n_joints, control="pose")
     student = CoachGANStudent(
-        "MlpPolicy", env, teacher=saved.teacher, isv_map=saved.isv_map, seed=student_seed
+        "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=student_seed
     ).learn(steps)
-    check = check_interception(saved.arm, student.sample_poses(held, seed=student_seed), held)
+    check = check_interception(arm, student.sample_poses(held, seed=student_seed), held)
     missed = ~check.intercepted
     return {
         "interception": float(check.intercepted.mean()),
@@ -59,28 +83,80 @@ def diagnose(
     }
 
 
+def refit_rebound(run: Path, seed: int, near: bool, teacher_steps: int) -> tuple[Teacher, ISVChain]:
+    """The rebound teacher and ISV map fitted again from the run's ISV dataset as the study
+    fits them, with (``near``) or without the near misses; torch is seeded with ``seed``
+    before the predictor is built (the study's predictor starts where its expert left torch)."""
+    data = ISVDataset.load(run / "isv_dataset.npz").intercepted_only()
+    rebounds = held_bat_rebounds(data, EXPERT_JOINTS)
+    torch.manual_seed(seed)
+    predictor, _ = fit_rebound_predictor(rebounds, seed, near)
+    teacher = fit_teachers(
+        rebounds.condition,
+        rebounds.bat_position,
+        teacher_steps,
+        PRESETS["small"].teacher_members,
+        seed + REBOUND_TEACHER_SEED_OFFSET,
+        isv_transform=predictor,
+    )
+    return teacher, ISVChain(AnalyticFK(ArmSpec.default(STUDENT_JOINTS)), predictor)
+
+
 def main() -> None:
     parser = study_parser(__doc__)
     parser.add_argument("--run", type=Path, required=True, help="a seed folder of the study")
     add_out(parser)
-    parser.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
+    parser.add_argument("--kinds", nargs="*", choices=KINDS, default=list(KINDS))
     parser.add_argument("--student-seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument("--steps", type=int, default=STUDENT_STEPS)
     parser.add_argument("--launches", type=int, default=HELD_OUT)
+    parser.add_argument(
+        "--refit-rebound",
+        choices=("far", "near"),
+        nargs="+",
+        default=[],
+        help="also fit the rebound predictor and teacher again from the run's ISV dataset, with "
+        "far misses only or with the near misses too, and diagnose their rebound students",
+    )
+    parser.add_argument(
+        "--seed", type=int, help="the run's study seed, for --refit-rebound (default: from --run)"
+    )
+    parser.add_argument(
+        "--teacher-steps",
+        type=int,
+        default=PRESETS["small"].teacher_steps,
+        help="steps of each refitted teacher start",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     held = LaunchRanges().sample(np.random.default_rng(HELD_OUT_SEED), args.launches)
     validation = LaunchRanges().sample(np.random.default_rng(VALIDATION_SEED), 512)
-    rows = {}
+    judged = {}  # name -> (teacher, ISV map, arm)
     for kind in args.kinds:
         saved = CoachGANStudent.load(args.run / f"student_{kind}.zip")
+        judged[kind] = (saved.teacher, saved.isv_map, saved.arm)
+    for misses in args.refit_rebound:
+        study_seed = args.seed
+        if study_seed is None:
+            try:
+                study_seed = int(args.run.name.removeprefix("seed"))
+            except ValueError:
+                parser.error(f"--run {args.run} is not a seed<k> folder: give --seed")
+        teacher, isv_map = refit_rebound(args.run, study_seed, misses == "near", args.teacher_steps)
+        judged[f"rebound_speed, refit, {misses} misses"] = (
+            teacher,
+            isv_map,
+            ArmSpec.default(STUDENT_JOINTS),
+        )
+    rows = {}
+    for name, (teacher, isv_map, arm) in judged.items():
         for seed in args.student_seeds:
-            rows[f"{kind}, student seed {seed}"] = diagnose(
-                saved, seed, args.steps, held, validation
+            rows[f"{name}, student seed {seed}"] = diagnose(
+                teacher, isv_map, arm, seed, args.steps, held, validation
             )
     print_table(
         [
-            ("student", "<38"),
+            ("student", "<52"),
             ("interception", ">13.3f"),
             ("verdict", ">8.3f"),
             ("link first", ">11d"),
