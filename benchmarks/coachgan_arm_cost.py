@@ -17,7 +17,7 @@ training time to reach PPO's final interception, against PPO's whole training ti
 Writes ``OUT/results.json`` and ``OUT/arm_cost.png``. Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer
-    python -m benchmarks.coachgan_arm_cost --run runs/transfer/seed0 --out runs/arm_cost  # ~15 min
+    python -m benchmarks.coachgan_arm_cost --run runs/transfer/seed0 --out runs/arm_cost  # ~20 min
 """
 
 from __future__ import annotations
@@ -160,7 +160,9 @@ def main() -> None:
     parser.add_argument("--run", type=Path, required=True, help="a seed folder of the study")
     add_out(parser)
     parser.add_argument("--ppo-steps", type=int, default=800_000)
-    parser.add_argument("--student-steps", type=int, default=1500)
+    parser.add_argument(
+        "--student-steps", type=int, default=6000, help="(the curve shows where it levels off)"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--held-out", type=int, default=HELD_OUT, help="the study's 500")
     parser.add_argument("--arms", nargs="+", choices=sorted(ARMS), default=list(ARMS))

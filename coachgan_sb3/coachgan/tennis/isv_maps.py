@@ -95,9 +95,11 @@ class ReboundPredictor(nn.Module):
     (:func:`near_misses`). Trained on contacts alone it answers a plausible rebound for any bat
     position, even one the ball never reaches, and a student learning through it is rewarded
     for bats beside the path. Far misses alone leave the band within 0.2 m of the path to
-    interpolation, and students found bats there: on the tennis study's seed 7 (four student
-    starts, ``benchmarks/RESULTS.md``) 20-80 of their 500 held-out launches ended with no contact
-    at all, and 6-14 with the near misses added.
+    interpolation, and students found bats there: on the tennis study's seed 7, four rebound
+    students learning through a predictor and teacher fitted with far misses only intercepted
+    0.80-0.83 of the 500 held-out launches, 43-57 of them ending with no contact at all; with the
+    near misses too, 0.91-0.95 and 22-29 (``benchmarks.coachgan_transfer_diagnostics
+    --refit-rebound far near``, ``benchmarks/RESULTS.md``).
 
     Args:
         condition_dim: size of the condition (5 for Tennis2D).
