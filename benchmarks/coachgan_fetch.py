@@ -52,7 +52,7 @@ runs of a sweep (:mod:`benchmarks.sweep`: Ray tasks, or ``--serial``), each kept
 ``OUT/runs/`` as it finishes. Usage::
 
     python -m benchmarks.coachgan_fetch --out runs/fetch --preset smoke --serial  # ~1 min
-    python -m benchmarks.coachgan_fetch --out runs/fetch              # ~20 min a seed (est.)
+    python -m benchmarks.coachgan_fetch --out runs/fetch              # ~14 min a seed
     python -m benchmarks.coachgan_fetch --out runs/fetch --seeds 3
 """
 

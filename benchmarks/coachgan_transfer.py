@@ -21,7 +21,7 @@ process for the fits that can go beside the expert and the teacher; several run 
 as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each kept in
 ``OUT/runs/`` as it finishes. Usage::
 
-    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
+    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~4 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
 """
 

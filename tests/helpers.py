@@ -8,6 +8,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
+
+import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
+from coachgan_envs.datasets import ISVDataset
+from coachgan_envs.tennis.solver import find_intercepting_poses
+from coachgan_envs.wrappers import ISVRecorder
 
 #: The repository root, where ``python -m benchmarks.<name>`` runs.
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,3 +51,22 @@ def rewrite_zip_member(src: Path, dst: Path, member: str, edit: Callable[[bytes]
             content = source.read(item.filename)
             target.writestr(item, edit(content) if item.filename == member else content)
     return dst
+
+
+def held_contacts(n_launches: int, seed: int) -> ISVDataset:
+    """The ISV dataset of Tennis2D episodes (4 joints) in which the arm, held still in a pose
+    found to intercept each of ``n_launches`` launches, meets the ball: real contacts without
+    an expert."""
+    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
+    arm = env.unwrapped.arm
+    rng = np.random.default_rng(seed)
+    launches = env.unwrapped.launch_ranges.sample(rng, n_launches)
+    poses, found = find_intercepting_poses(arm, launches, rng)
+    for c, q in zip(launches[found], poses[found], strict=True):
+        action = arm.normalize(q).astype(np.float32)
+        env.reset(options={"condition": c, "joint_angles": arm.clip(arm.denormalize(action))})
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+    return env.dataset().intercepted_only()

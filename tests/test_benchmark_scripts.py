@@ -5,10 +5,9 @@ import subprocess
 import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 import pytest
-from helpers import ROOT, run_benchmark
+from helpers import ROOT, held_contacts, run_benchmark
 
 from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
@@ -16,7 +15,6 @@ from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
-from coachgan_envs.wrappers import ISVRecorder
 from coachgan_sb3.coachgan import (
     CoachGANStudent,
     ConditionalWGANGP,
@@ -224,18 +222,7 @@ def test_transfer_diagnostics_split_the_misses_of_retrained_students(tmp_path):
 
 
 def test_transfer_diagnostics_refit_the_rebound_teacher_from_the_isv_dataset(tmp_path):
-    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
-    arm = env.unwrapped.arm
-    launches = env.unwrapped.launch_ranges.sample(np.random.default_rng(0), 40)
-    poses, found = find_intercepting_poses(arm, launches, np.random.default_rng(1))
-    for c, q in zip(launches[found], poses[found], strict=True):
-        action = arm.normalize(q).astype(np.float32)
-        env.reset(options={"condition": c, "joint_angles": arm.clip(arm.denormalize(action))})
-        done = False
-        while not done:
-            _, _, terminated, truncated, _ = env.step(action)
-            done = terminated or truncated
-    env.dataset().save(tmp_path / "seed3" / "isv_dataset.npz")
+    held_contacts(40, seed=0).save(tmp_path / "seed3" / "isv_dataset.npz")
     args = ["--run", str(tmp_path / "seed3"), "--kinds", "--refit-rebound", "far", "near"]
     args += ["--teacher-steps", "5", "--student-seeds", "0", "--steps", "10", "--launches", "30"]
     diagnostics = "coachgan_transfer_diagnostics"

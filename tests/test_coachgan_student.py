@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from helpers import StepCounter
+from helpers import StepCounter, held_contacts
 from stable_baselines3 import PPO, TD3
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -452,24 +452,7 @@ def test_teacher_training_callback_takes_the_isv_to_teach():
 
 def test_held_bat_rebounds_replay_contacts():
     """A contact made with a held arm replays to the very same rebound."""
-    env = ISVRecorder(gym.make("Tennis2D-v0", control="pose"))
-    tennis = env.unwrapped
-    rng = np.random.default_rng(4)
-    conditions = tennis.launch_ranges.sample(rng, 12)
-    poses, found = find_intercepting_poses(tennis.arm, conditions, rng)
-    for c, q in zip(conditions[found], poses[found], strict=True):
-        action = tennis.arm.normalize(q).astype(np.float32)
-        env.reset(
-            options={
-                "condition": c,
-                "joint_angles": tennis.arm.clip(tennis.arm.denormalize(action)),
-            }
-        )
-        done = False
-        while not done:
-            _, _, terminated, truncated, _ = env.step(action)
-            done = terminated or truncated
-    recorded = env.dataset().intercepted_only()
+    recorded = held_contacts(12, seed=4)
     replayed = held_bat_rebounds(recorded)
     assert len(replayed) == len(recorded) >= 8
     np.testing.assert_array_equal(replayed.rebound_velocity, recorded.rebound_velocity)
