@@ -13,11 +13,9 @@ from coachgan_sb3.coachgan.teacher import load_teacher
 def test_coachgan_fetch_smoke(tmp_path):
     results = run_benchmark("coachgan_fetch", tmp_path, "--preset", "smoke", "--serial")
     assert len(STUDENT_ARMS) == 3
-    models = ["expert"] + [
-        f"{kind}{arm}"
-        for arm in STUDENT_ARMS
-        for kind in ("untrained_student_", "student_", "sac_her_scratch_")
-    ]
+    kinds = ("untrained_student_", "student_")
+    students = [f"{kind}{arm}" for arm in STUDENT_ARMS for kind in kinds]
+    models = ["expert", *students, *(f"sac_her_scratch_{arm}" for arm in STUDENT_ARMS)]
     assert list(results["per_seed"][0]["results"]) == models
     for name in models:
         for key in ("success", "train_seconds"):
@@ -34,6 +32,9 @@ def test_coachgan_fetch_smoke(tmp_path):
         assert transfer > seed["seconds"][f"student_{arm}"] > 0
         assert seed["seconds"][f"sac_her_scratch_{arm}"] >= transfer
         assert seed["extra"]["baseline_steps"][arm] > 0
+    # Each baseline has its arm's time, and two run at a time (on the two cores)
+    baselines = sum(seed["seconds"][f"sac_her_scratch_{arm}"] for arm in STUDENT_ARMS)
+    assert seed["extra"]["stage_seconds"]["baselines (two at a time)"] < 0.9 * baselines
     assert results["transfer_seconds"]["teacher"]["mean"] > 0
     # The seed's ISV dataset (episodes that ended within FetchReach's 5 cm) and its teacher
     goals, grippers = load_isv_dataset(tmp_path / "seed0" / "isv_dataset.npz")
