@@ -459,8 +459,10 @@ def run_seed(seed: int, preset: dict, out: str) -> dict:
             transfer = seconds["isv_dataset"] + seconds["teacher"] + seconds[name]
             extra["transfer_seconds"][arm_name] = transfer
             if k % 2 == 0:
-                jobs[arm_name] = worker.submit(sac_her_baseline, arm_name, seed, transfer, held)
-        with clock("baselines (two at a time)"):
+                # In a one-CPU task the "worker" runs it here and now: its time is the stage's
+                with clock("baselines"):
+                    jobs[arm_name] = worker.submit(sac_her_baseline, arm_name, seed, transfer, held)
+        with clock("baselines"):
             for arm_name in STUDENT_ARMS:
                 if arm_name not in jobs:
                     transfer = extra["transfer_seconds"][arm_name]

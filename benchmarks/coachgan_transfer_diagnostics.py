@@ -83,12 +83,12 @@ def diagnose(
     }
 
 
-def refit_rebound(run: Path, seed: int, near: bool, teacher_steps: int) -> tuple[Teacher, ISVChain]:
-    """The rebound teacher and ISV map fitted again from the run's ISV dataset as the study
-    fits them, with (``near``) or without the near misses; torch is seeded with ``seed``
+def refit_rebound(
+    rebounds: ISVDataset, seed: int, near: bool, teacher_steps: int
+) -> tuple[Teacher, ISVChain]:
+    """The rebound teacher and ISV map fitted again on a run's held-bat ``rebounds`` as the
+    study fits them, with (``near``) or without the near misses; torch is seeded with ``seed``
     before the predictor is built (the study's predictor starts where its expert left torch)."""
-    data = ISVDataset.load(run / "isv_dataset.npz").intercepted_only()
-    rebounds = held_bat_rebounds(data, EXPERT_JOINTS)
     torch.manual_seed(seed)
     predictor, _ = fit_rebound_predictor(rebounds, seed, near)
     teacher = fit_teachers(
@@ -135,14 +135,18 @@ def main() -> None:
     for kind in args.kinds:
         saved = CoachGANStudent.load(args.run / f"student_{kind}.zip")
         judged[kind] = (saved.teacher, saved.isv_map, saved.arm)
-    for misses in args.refit_rebound:
+    if args.refit_rebound:
         study_seed = args.seed
         if study_seed is None:
             try:
                 study_seed = int(args.run.name.removeprefix("seed"))
             except ValueError:
                 parser.error(f"--run {args.run} is not a seed<k> folder: give --seed")
-        teacher, isv_map = refit_rebound(args.run, study_seed, misses == "near", args.teacher_steps)
+        # The held-bat replays, once for both fits
+        data = ISVDataset.load(args.run / "isv_dataset.npz").intercepted_only()
+        rebounds = held_bat_rebounds(data, EXPERT_JOINTS)
+    for misses in args.refit_rebound:
+        teacher, isv_map = refit_rebound(rebounds, study_seed, misses == "near", args.teacher_steps)
         judged[f"rebound_speed, refit, {misses} misses"] = (
             teacher,
             isv_map,

@@ -34,7 +34,7 @@ def test_coachgan_fetch_smoke(tmp_path):
         assert seed["extra"]["baseline_steps"][arm] > 0
     # Each baseline has its arm's time, and two run at a time (on the two cores)
     baselines = sum(seed["seconds"][f"sac_her_scratch_{arm}"] for arm in STUDENT_ARMS)
-    assert seed["extra"]["stage_seconds"]["baselines (two at a time)"] < 0.9 * baselines
+    assert seed["extra"]["stage_seconds"]["baselines"] < 0.9 * baselines
     assert results["transfer_seconds"]["teacher"]["mean"] > 0
     # The seed's ISV dataset (episodes that ended within FetchReach's 5 cm) and its teacher
     goals, grippers = load_isv_dataset(tmp_path / "seed0" / "isv_dataset.npz")
