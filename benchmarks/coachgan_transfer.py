@@ -2,10 +2,10 @@
 
 For every seed: train the 4-joint PPO expert on Tennis2D (pose control), record its ISV
 dataset, train the teacher (conditional WGAN-GP on bat positions at contact) and the rebound
-teacher (on rebound velocities predicted from bat positions by a predictor fitted on held-bat
-replays of the expert's contacts and on bat positions that miss the ball, far from its path and
-just beside it), then train 5-joint students with
-the three ISV maps of the paper (actual kinematics, approximated kinematics, ball rebound
+teacher (on rebound velocities predicted from bat positions by the mean of three predictors
+fitted on held-bat replays of the expert's contacts and on bat positions that miss the ball,
+far from its path and just beside it), then train 5-joint students with the three ISV maps of
+the paper (actual kinematics, approximated kinematics, ball rebound
 speed), none of which ever steps its env. Compared with the untrained student and the
 fake-expert generator (its bat positions reached by the expert's arm); with ``--baselines``
 (on in the full preset) also with a student trained by distance to the fake expert's ISV (the
@@ -68,6 +68,7 @@ from coachgan_sb3 import (
     CoachGANStudent,
     ISVChain,
     LearnedFK,
+    ReboundEnsemble,
     ReboundPredictor,
 )
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
@@ -88,6 +89,8 @@ EXPERT_JOINTS = 4
 HELD_OUT_SEED = 12_345
 #: The rebound teacher's starts are seeded apart from the kinematic teacher's.
 REBOUND_TEACHER_SEED_OFFSET = 50
+#: The rebound predictor's members are seeded this far apart.
+REBOUND_MEMBER_SEED_STRIDE = 1000
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,7 @@ class Preset:
     teacher_steps: int
     student_steps: int
     teacher_members: int = 3
+    rebound_members: int = 3
     held_out: int = 500
     baselines: bool = True
 
@@ -110,6 +114,7 @@ PRESETS = {
         teacher_steps=20,
         student_steps=20,
         teacher_members=2,
+        rebound_members=2,
         held_out=50,
     ),
     # The README's main job: the full preset's expert and students, with a smaller ISV dataset
@@ -147,29 +152,39 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
 
 
 def fit_rebound_predictor(
-    rebounds: ISVDataset, seed: int, near: bool = True
-) -> tuple[ReboundPredictor, dict[str, float]]:
-    """A :class:`ReboundPredictor` fitted on the expert's held-bat ``rebounds``
-    (:func:`held_bat_rebounds`), on far misses and, with ``near``, on as many near-miss draws
-    (:func:`near_misses`, the expert's contact poses perturbed); with its fit report."""
-    misses = None
-    if near:
-        misses = near_misses(
-            ArmSpec.default(EXPERT_JOINTS),
+    rebounds: ISVDataset, seed: int, near: bool = True, members: int = 3
+) -> tuple[ReboundEnsemble, dict[str, float]]:
+    """A :class:`ReboundEnsemble` of ``members`` :class:`ReboundPredictor` s fitted on the
+    expert's held-bat ``rebounds`` (:func:`held_bat_rebounds`), each on far misses and, with
+    ``near``, on as many near-miss draws (:func:`near_misses`, the expert's contact poses
+    perturbed); member ``k``'s weights, misses and batches are seeded ``seed + 1000 k``. With
+    the members' mean fit report."""
+    fitted, reports = [], []
+    for k in range(members):
+        member_seed = seed + REBOUND_MEMBER_SEED_STRIDE * k
+        misses = None
+        if near:
+            misses = near_misses(
+                ArmSpec.default(EXPERT_JOINTS),
+                rebounds.condition,
+                rebounds.contact_joint_angles,
+                np.random.default_rng(member_seed),
+                len(rebounds),
+            )
+        with torch.random.fork_rng():
+            torch.manual_seed(member_seed)
+            predictor = ReboundPredictor()
+        report = predictor.fit(
             rebounds.condition,
-            rebounds.contact_joint_angles,
-            np.random.default_rng(seed),
-            len(rebounds),
+            rebounds.bat_position,
+            rebounds.rebound_velocity,
+            seed=member_seed,
+            misses=misses,
         )
-    predictor = ReboundPredictor()
-    report = predictor.fit(
-        rebounds.condition,
-        rebounds.bat_position,
-        rebounds.rebound_velocity,
-        seed=seed,
-        misses=misses,
-    )
-    return predictor, {**report, "near_misses": 0 if misses is None else len(misses[0])}
+        fitted.append(predictor)
+        reports.append({**report, "near_misses": 0 if misses is None else len(misses[0])})
+    mean = {key: float(np.mean([r[key] for r in reports])) for key in reports[0]}
+    return ReboundEnsemble(fitted), {**mean, "members": members}
 
 
 def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:
@@ -242,11 +257,11 @@ def _run_seed(
         expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
         dataset.save(artifacts / "isv_dataset.npz")
 
-    log(f"[seed {seed}] rebound predictor")
+    log(f"[seed {seed}] rebound predictor: {preset.rebound_members} members")
     with clock("rebound predictor: replays and fit"):
         rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
         (predictor, extra["rebound_predictor"]), seconds["rebound_predictor"] = timed(
-            fit_rebound_predictor, rebounds, seed
+            fit_rebound_predictor, rebounds, seed, members=preset.rebound_members
         )
 
     log(

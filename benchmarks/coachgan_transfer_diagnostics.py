@@ -8,8 +8,11 @@ For every (student kind, student seed) it reports, on the study's 500 held-out l
 - ``verdict``: the teacher's mean normalised score of the student's ISV on 512 validation
   launches (1: as the expert's own; no env step);
 - ``link_first``, ``no_contact``: the misses split into those where a link of the arm meets
-  the ball before the bat (a teacher of bat positions cannot see the links) and those where
-  nothing meets it (the bat is off the ball's path).
+  the ball before the bat and those where nothing meets it (the bat is off the ball's path);
+- ``bat_blocked``, ``bat_beside``: the link-first misses split again, into a link in front of
+  a bat that would have met the ball (a teacher of bat positions cannot see the links) and a
+  bat that passes beside the ball, which a link behind it then catches (the bat is just off
+  the path).
 
 A verdict above 1 with a low interception says the teacher is misled (it prefers ISV that do
 not intercept); equal verdicts with different interceptions say it cannot tell the students
@@ -47,7 +50,7 @@ from benchmarks.coachgan_transfer import (
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
 from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import ISVDataset
-from coachgan_envs.tennis.interception import check_interception
+from coachgan_envs.tennis.interception import check_interception, tool_touches
 from coachgan_sb3 import AnalyticFK, CoachGANStudent, ISVChain
 from coachgan_sb3.coachgan.teacher import Teacher, fit_teachers
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
@@ -73,12 +76,17 @@ def diagnose(
     student = CoachGANStudent(
         "MlpPolicy", env, teacher=teacher, isv_map=isv_map, seed=student_seed
     ).learn(steps)
-    check = check_interception(arm, student.sample_poses(held, seed=student_seed), held)
+    poses = student.sample_poses(held, seed=student_seed)
+    check = check_interception(arm, poses, held)
     missed = ~check.intercepted
+    link_first = missed & (check.contact_substep >= 0)
+    bat_meets = tool_touches(arm, poses, held)
     return {
         "interception": float(check.intercepted.mean()),
         "verdict": student.verdict(validation, seed=student_seed),
-        "link_first": int((missed & (check.contact_substep >= 0)).sum()),
+        "link_first": int(link_first.sum()),
+        "bat_blocked": int((link_first & bat_meets).sum()),
+        "bat_beside": int((link_first & ~bat_meets).sum()),
         "no_contact": int((missed & (check.contact_substep < 0)).sum()),
     }
 
@@ -87,10 +95,8 @@ def refit_rebound(
     rebounds: ISVDataset, seed: int, near: bool, teacher_steps: int
 ) -> tuple[Teacher, ISVChain]:
     """The rebound teacher and ISV map fitted again on a run's held-bat ``rebounds`` as the
-    study fits them, with (``near``) or without the near misses; torch is seeded with ``seed``
-    before the predictor is built (the study's predictor starts where its expert left torch)."""
-    torch.manual_seed(seed)
-    predictor, _ = fit_rebound_predictor(rebounds, seed, near)
+    study fits them, with (``near``) or without the near misses (with them, the study's)."""
+    predictor, _ = fit_rebound_predictor(rebounds, seed, near, PRESETS["small"].rebound_members)
     teacher = fit_teachers(
         rebounds.condition,
         rebounds.bat_position,
@@ -164,10 +170,20 @@ def main() -> None:
             ("interception", ">13.3f"),
             ("verdict", ">8.3f"),
             ("link first", ">11d"),
+            ("bat blocked", ">12d"),
+            ("bat beside", ">11d"),
             ("no contact", ">11d"),
         ],
         [
-            (name, r["interception"], r["verdict"], r["link_first"], r["no_contact"])
+            (
+                name,
+                r["interception"],
+                r["verdict"],
+                r["link_first"],
+                r["bat_blocked"],
+                r["bat_beside"],
+                r["no_contact"],
+            )
             for name, r in rows.items()
         ],
     )

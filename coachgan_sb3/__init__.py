@@ -12,6 +12,7 @@ from coachgan_sb3.coachgan import (
     ConditionalWGANGP,
     ISVChain,
     LearnedFK,
+    ReboundEnsemble,
     ReboundPredictor,
     TeacherTrainingCallback,
 )
@@ -25,6 +26,7 @@ __all__ = [
     "ISVChain",
     "LearnedFK",
     "ModelBasedDDPG",
+    "ReboundEnsemble",
     "ReboundPredictor",
     "TeacherTrainingCallback",
 ]

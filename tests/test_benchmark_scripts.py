@@ -219,6 +219,7 @@ def test_transfer_diagnostics_split_the_misses_of_retrained_students(tmp_path):
     for row in rows.values():
         missed = round(40 * (1 - row["interception"]))
         assert row["link_first"] + row["no_contact"] == missed and np.isfinite(row["verdict"])
+        assert row["bat_blocked"] + row["bat_beside"] == row["link_first"]
 
 
 def test_transfer_diagnostics_refit_the_rebound_teacher_from_the_isv_dataset(tmp_path):

@@ -20,6 +20,7 @@ from coachgan_sb3.coachgan import (
     load_teacher,
 )
 from coachgan_sb3.coachgan.tennis.isv_maps import (
+    ReboundEnsemble,
     ReboundPredictor,
     free_flight_misses,
     near_misses,
@@ -368,15 +369,31 @@ def test_rebound_predictor_learns_given_misses():
         predictor.fit(*contacts, n_steps=10, misses=(c[:5], p[:4], rebound[:5]))
 
 
+def test_rebound_ensemble_answers_its_members_mean():
+    members = [ReboundPredictor(hidden=(8,)) for _ in range(3)]
+    c, p = torch.rand(6, 5), torch.rand(6, 2)
+    with torch.no_grad():
+        expected = sum(m(c, p) for m in members) / 3
+        assert torch.allclose(ReboundEnsemble(members)(c, p), expected)
+    for bad in ([], [AnalyticFK(ArmSpec.default(3))]):
+        with pytest.raises(ValueError, match="members must be one or more ReboundPredictors"):
+            ReboundEnsemble(bad)
+    with pytest.raises(ValueError, match="members must share one condition_dim"):
+        ReboundEnsemble([ReboundPredictor(condition_dim=5), ReboundPredictor(condition_dim=4)])
+
+
 def test_module_specs_rebuild_every_isv_map(tmp_path):
     arm = ArmSpec.default(3)
-    chain = ISVChain(LearnedFK(arm, hidden=(16,)), ReboundPredictor(hidden=(16,)))
-    path = save_module(chain, tmp_path / "chain.pt")
-    loaded = load_module(path)
     q = torch.as_tensor(arm.sample_poses(np.random.default_rng(0), 7), dtype=torch.float32)
     c = torch.rand(7, 5)
-    with torch.no_grad():
-        assert torch.equal(loaded(c, q), chain(c, q))
+    for rebound in (
+        ReboundPredictor(hidden=(16,)),
+        ReboundEnsemble([ReboundPredictor(hidden=(16,)), ReboundPredictor(hidden=(8,))]),
+    ):
+        chain = ISVChain(LearnedFK(arm, hidden=(16,)), rebound)
+        loaded = load_module(save_module(chain, tmp_path / "chain.pt"))
+        with torch.no_grad():
+            assert torch.equal(loaded(c, q), chain(c, q))
     assert isinstance(build_module(module_spec(AnalyticFK(arm))), AnalyticFK)
     with pytest.raises(ValueError, match="refusing"):
         build_module({"class": "os:system", "config": {}})

@@ -10,6 +10,7 @@ from coachgan_envs.tennis.interception import (
     check_interception,
     fixed_pose_rates,
     flight_substeps,
+    tool_touches,
 )
 from coachgan_envs.tennis.solver import find_intercepting_poses
 
@@ -57,6 +58,32 @@ def test_batched_check_agrees_with_the_env():
     reported = np.array(reported)
     assert 60 < reported.sum() < 200  # both outcomes are well represented
     np.testing.assert_array_equal(result.intercepted, reported)
+
+
+def test_tool_touches_tells_the_two_link_first_misses_apart():
+    arm, court = ArmSpec.default(5), Court()
+    rng = np.random.default_rng(0)
+    launches = LaunchRanges().sample(rng, 400)
+    poses, found = find_intercepting_poses(arm, launches, rng)
+    launches, poses = (
+        launches[found],
+        arm.clip(poses[found] + rng.normal(0.0, 0.15, (found.sum(), 5))),
+    )
+    check = check_interception(arm, poses, launches, court)
+    touches = tool_touches(arm, poses, launches, court)
+    # The tool's own distance to each free flight, up to the step that lands or leaves
+    path = ball_paths(launches, court, flight_substeps(court))
+    r = court.ball_radius
+    ended = (path[..., 1] < r) | (path[..., 0] > court.width - r)
+    flown = np.cumsum(ended, axis=0) - ended == 0
+    tool = arm.segments(poses)[0][:, -1]
+    a, ab = tool[:, 0], tool[:, 1] - tool[:, 0]
+    t = np.clip(np.sum((path - a) * ab, -1) / np.sum(ab * ab, -1), 0.0, 1.0)
+    distance = np.linalg.norm(path - a - t[..., None] * ab, axis=-1)
+    np.testing.assert_array_equal(touches, np.any(flown & (distance < arm.tool_radius + r), axis=0))
+    assert np.all(touches[check.intercepted]) and not np.any(touches[check.contact_substep < 0])
+    link_first = ~check.intercepted & (check.contact_substep >= 0)
+    assert np.sum(link_first & touches) > 5 and np.sum(link_first & ~touches) > 5
 
 
 def test_fast_balls_never_pass_through_a_held_bat():

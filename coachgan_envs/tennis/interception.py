@@ -106,6 +106,27 @@ def check_interception(
     return _first_contacts(arm, court, path, ends, radii)
 
 
+def tool_touches(
+    arm: ArmSpec,
+    poses: np.ndarray,
+    launches: np.ndarray,
+    court: Court | None = None,
+    max_steps: int | None = None,
+) -> np.ndarray:
+    """``(B,)`` bool: would the tool alone, the links ignored, meet each ball's free flight?
+
+    Tells the two kinds of link-first misses of :func:`check_interception` apart: a link in
+    front of a tool that would have met the ball, or a tool that passes beside the ball and
+    a link behind it that catches it. Arguments as for :func:`check_interception`.
+    """
+    court = court or Court()
+    launches = np.asarray(launches, dtype=np.float64)
+    poses = np.broadcast_to(np.asarray(poses, dtype=np.float64), (len(launches), arm.n_joints))
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
+    ends, radii = arm.segments(poses)
+    return _first_contacts(arm, court, path, ends[:, -1:], radii[-1:]).contact_substep >= 0
+
+
 def _flight_window(arm: ArmSpec, court: Court, path: np.ndarray) -> np.ndarray:
     """``(K, B)`` mask of the ball positions that can touch the arm.
 

@@ -26,7 +26,7 @@ from coachgan_sb3.coachgan.teacher import (
     fit_teachers,
     load_teacher,
 )
-from coachgan_sb3.coachgan.tennis.isv_maps import ReboundPredictor
+from coachgan_sb3.coachgan.tennis.isv_maps import ReboundEnsemble, ReboundPredictor
 
 __all__ = [
     "AnalyticFK",
@@ -36,6 +36,7 @@ __all__ = [
     "ConditionalWGANGP",
     "ISVChain",
     "LearnedFK",
+    "ReboundEnsemble",
     "ReboundPredictor",
     "TeacherEnsemble",
     "TeacherTrainingCallback",

@@ -15,6 +15,7 @@ from coachgan_envs.arm import ArmSpec
 from coachgan_envs.tennis.court import Court
 from coachgan_envs.tennis.interception import ball_paths, check_interception, flight_substeps
 from coachgan_sb3.nn import Standardizer, as_float_tensor, fit_regression, mlp
+from coachgan_sb3.serialization import build_module, module_spec
 
 
 def _closest_approach(
@@ -99,7 +100,8 @@ class ReboundPredictor(nn.Module):
     students learning through a predictor and teacher fitted with far misses only intercepted
     0.80-0.83 of the 500 held-out launches, 43-57 of them ending with no contact at all; with the
     near misses too, 0.91-0.95 and 22-29 (``benchmarks.coachgan_transfer_diagnostics
-    --refit-rebound far near``, ``benchmarks/RESULTS.md``).
+    --refit-rebound far near``, ``benchmarks/RESULTS.md``). One predictor's own errors are
+    still there to be found: :class:`ReboundEnsemble` averages several.
 
     Args:
         condition_dim: size of the condition (5 for Tennis2D).
@@ -191,3 +193,42 @@ class ReboundPredictor(nn.Module):
             "p95_error": error.quantile(0.95).item(),
             "mean_speed": v[val].norm(dim=-1).mean().item(),
         }
+
+
+class ReboundEnsemble(nn.Module):
+    """The mean rebound velocity of several :class:`ReboundPredictor` s, fitted from different
+    starts and misses.
+
+    A student descends its teacher's verdict through the predictor, so it seeks out the bat
+    positions where the predictor is wrong in its favour; members fitted from other starts are
+    wrong elsewhere, and their mean is harder to fool. On the tennis study's seed 9, rebound
+    students learning through the study's one predictor (refitted teacher, student seeds 9, 0,
+    1) intercepted 0.866-0.896 of the 500 held-out launches, nearly every miss a bat passing
+    just beside the ball; through the mean of that predictor and two more, 0.962-0.972
+    (``benchmarks/RESULTS.md``).
+
+    Args:
+        members: the fitted predictors, at least one, all of the same condition size.
+    """
+
+    def __init__(self, members: Sequence[ReboundPredictor]) -> None:
+        super().__init__()
+        members = list(members)
+        if not members or not all(isinstance(m, ReboundPredictor) for m in members):
+            raise ValueError(f"members must be one or more ReboundPredictors, got {members!r}")
+        if len({m.condition_dim for m in members}) != 1:
+            raise ValueError(
+                f"members must share one condition_dim, got {[m.condition_dim for m in members]}"
+            )
+        self.members = nn.ModuleList(members)
+        self.condition_dim = members[0].condition_dim
+
+    def get_config(self) -> dict[str, Any]:
+        return {"members": [module_spec(m) for m in self.members]}
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> ReboundEnsemble:
+        return cls([build_module(spec) for spec in config["members"]])
+
+    def forward(self, condition: torch.Tensor, bat_position: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(condition, bat_position) for m in self.members]).mean(dim=0)
