@@ -151,40 +151,47 @@ def fit_in_worker(model: torch.nn.Module, torch_seed: int, *args, **kwargs):
     return model, result, seconds
 
 
+def fit_rebound_member(
+    rebounds: ISVDataset, seed: int, near: bool = True
+) -> tuple[ReboundPredictor, dict[str, float]]:
+    """A :class:`ReboundPredictor` fitted on the expert's held-bat ``rebounds``
+    (:func:`held_bat_rebounds`), on far misses and, with ``near``, on as many near-miss draws
+    (:func:`near_misses`, the expert's contact poses perturbed); its weights, misses and
+    batches seeded ``seed``. With its fit report."""
+    misses = None
+    if near:
+        misses = near_misses(
+            ArmSpec.default(EXPERT_JOINTS),
+            rebounds.condition,
+            rebounds.contact_joint_angles,
+            np.random.default_rng(seed),
+            len(rebounds),
+        )
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        predictor = ReboundPredictor()
+    report = predictor.fit(
+        rebounds.condition,
+        rebounds.bat_position,
+        rebounds.rebound_velocity,
+        seed=seed,
+        misses=misses,
+    )
+    return predictor, {**report, "near_misses": 0 if misses is None else len(misses[0])}
+
+
 def fit_rebound_predictor(
     rebounds: ISVDataset, seed: int, near: bool = True, members: int = 3
 ) -> tuple[ReboundEnsemble, dict[str, float]]:
-    """A :class:`ReboundEnsemble` of ``members`` :class:`ReboundPredictor` s fitted on the
-    expert's held-bat ``rebounds`` (:func:`held_bat_rebounds`), each on far misses and, with
-    ``near``, on as many near-miss draws (:func:`near_misses`, the expert's contact poses
-    perturbed); member ``k``'s weights, misses and batches are seeded ``seed + 1000 k``. With
-    the members' mean fit report."""
-    fitted, reports = [], []
-    for k in range(members):
-        member_seed = seed + REBOUND_MEMBER_SEED_STRIDE * k
-        misses = None
-        if near:
-            misses = near_misses(
-                ArmSpec.default(EXPERT_JOINTS),
-                rebounds.condition,
-                rebounds.contact_joint_angles,
-                np.random.default_rng(member_seed),
-                len(rebounds),
-            )
-        with torch.random.fork_rng():
-            torch.manual_seed(member_seed)
-            predictor = ReboundPredictor()
-        report = predictor.fit(
-            rebounds.condition,
-            rebounds.bat_position,
-            rebounds.rebound_velocity,
-            seed=member_seed,
-            misses=misses,
-        )
-        fitted.append(predictor)
-        reports.append({**report, "near_misses": 0 if misses is None else len(misses[0])})
+    """A :class:`ReboundEnsemble` of ``members`` :func:`fit_rebound_member` s, member ``k``
+    seeded ``seed + 1000 k``; with the members' mean fit report."""
+    fitted = [
+        fit_rebound_member(rebounds, seed + REBOUND_MEMBER_SEED_STRIDE * k, near)
+        for k in range(members)
+    ]
+    reports = [report for _, report in fitted]
     mean = {key: float(np.mean([r[key] for r in reports])) for key in reports[0]}
-    return ReboundEnsemble(fitted), {**mean, "members": members}
+    return ReboundEnsemble([p for p, _ in fitted]), {**mean, "members": members}
 
 
 def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:

@@ -23,12 +23,18 @@ ISV dataset, with far misses only and with the near misses too (the study's), an
 their rebound students: whether the predictor's blind spot beside the ball's path is what
 the students' no-contact misses come from.
 
+``--rebound-members 1 3`` fits the rebound teacher again through the run's own rebound
+predictor (its first member) averaged with 0 and 2 more, fitted as the study fits its members,
+and diagnoses their students: whether students fail through one predictor's own errors.
+
 Writes ``OUT/diagnostics.json``. Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer
     python -m benchmarks.coachgan_transfer_diagnostics --run runs/transfer/seed0 --out runs/diag
     python -m benchmarks.coachgan_transfer_diagnostics --run runs/transfer/seed0 --out runs/diag \
         --kinds rebound_speed --refit-rebound far near
+    python -m benchmarks.coachgan_transfer_diagnostics --run runs/transfer/seed9 --out runs/diag \
+        --kinds --rebound-members 1 3
 """
 
 from __future__ import annotations
@@ -43,15 +49,17 @@ from benchmarks.coachgan_transfer import (
     EXPERT_JOINTS,
     HELD_OUT_SEED,
     PRESETS,
+    REBOUND_MEMBER_SEED_STRIDE,
     REBOUND_TEACHER_SEED_OFFSET,
     STUDENT_JOINTS,
+    fit_rebound_member,
     fit_rebound_predictor,
 )
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
 from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import ISVDataset
 from coachgan_envs.tennis.interception import check_interception, tool_touches
-from coachgan_sb3 import AnalyticFK, CoachGANStudent, ISVChain
+from coachgan_sb3 import AnalyticFK, CoachGANStudent, ISVChain, ReboundEnsemble
 from coachgan_sb3.coachgan.teacher import Teacher, fit_teachers
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
 
@@ -91,12 +99,11 @@ def diagnose(
     }
 
 
-def refit_rebound(
-    rebounds: ISVDataset, seed: int, near: bool, teacher_steps: int
+def rebound_teacher(
+    rebounds: ISVDataset, seed: int, predictor: torch.nn.Module, teacher_steps: int
 ) -> tuple[Teacher, ISVChain]:
-    """The rebound teacher and ISV map fitted again on a run's held-bat ``rebounds`` as the
-    study fits them, with (``near``) or without the near misses (with them, the study's)."""
-    predictor, _ = fit_rebound_predictor(rebounds, seed, near, PRESETS["small"].rebound_members)
+    """The rebound teacher fitted again on a run's held-bat ``rebounds`` through
+    ``predictor`` as the study fits it, and the students' ISV map through the same."""
     teacher = fit_teachers(
         rebounds.condition,
         rebounds.bat_position,
@@ -125,7 +132,18 @@ def main() -> None:
         "far misses only or with the near misses too, and diagnose their rebound students",
     )
     parser.add_argument(
-        "--seed", type=int, help="the run's study seed, for --refit-rebound (default: from --run)"
+        "--rebound-members",
+        type=int,
+        nargs="+",
+        default=[],
+        help="also fit the rebound teacher again through the run's own rebound predictor "
+        "averaged with K - 1 more members, for each K, and diagnose their rebound students",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        help="the run's study seed, for --refit-rebound and --rebound-members (default: from "
+        "--run)",
     )
     parser.add_argument(
         "--teacher-steps",
@@ -141,7 +159,9 @@ def main() -> None:
     for kind in args.kinds:
         saved = CoachGANStudent.load(args.run / f"student_{kind}.zip")
         judged[kind] = (saved.teacher, saved.isv_map, saved.arm)
-    if args.refit_rebound:
+    if any(k < 1 for k in args.rebound_members):
+        parser.error(f"--rebound-members must be >= 1, got {args.rebound_members}")
+    if args.refit_rebound or args.rebound_members:
         study_seed = args.seed
         if study_seed is None:
             try:
@@ -151,13 +171,28 @@ def main() -> None:
         # The held-bat replays, once for both fits
         data = ISVDataset.load(args.run / "isv_dataset.npz").intercepted_only()
         rebounds = held_bat_rebounds(data, EXPERT_JOINTS)
+    student_arm = ArmSpec.default(STUDENT_JOINTS)
     for misses in args.refit_rebound:
-        teacher, isv_map = refit_rebound(rebounds, study_seed, misses == "near", args.teacher_steps)
-        judged[f"rebound_speed, refit, {misses} misses"] = (
-            teacher,
-            isv_map,
-            ArmSpec.default(STUDENT_JOINTS),
+        predictor, _ = fit_rebound_predictor(
+            rebounds, study_seed, misses == "near", PRESETS["small"].rebound_members
         )
+        judged[f"rebound_speed, refit, {misses} misses"] = (
+            *rebound_teacher(rebounds, study_seed, predictor, args.teacher_steps),
+            student_arm,
+        )
+    if args.rebound_members:
+        own = CoachGANStudent.load(args.run / "student_rebound_speed.zip").isv_map.rebound
+        own = own.members[0] if isinstance(own, ReboundEnsemble) else own
+        more = [
+            fit_rebound_member(rebounds, study_seed + REBOUND_MEMBER_SEED_STRIDE * k)[0]
+            for k in range(1, max(args.rebound_members))
+        ]
+        for k in args.rebound_members:
+            predictor = ReboundEnsemble([own, *more[: k - 1]])
+            judged[f"rebound_speed, own predictor and {k - 1} more"] = (
+                *rebound_teacher(rebounds, study_seed, predictor, args.teacher_steps),
+                student_arm,
+            )
     rows = {}
     for name, (teacher, isv_map, arm) in judged.items():
         for seed in args.student_seeds:
@@ -166,7 +201,7 @@ def main() -> None:
             )
     print_table(
         [
-            ("student", "<52"),
+            ("student", "<60"),
             ("interception", ">13.3f"),
             ("verdict", ">8.3f"),
             ("link first", ">11d"),

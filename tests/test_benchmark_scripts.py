@@ -16,8 +16,11 @@ from coachgan_envs import LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_sb3.coachgan import (
+    AnalyticFK,
     CoachGANStudent,
     ConditionalWGANGP,
+    ISVChain,
+    ReboundPredictor,
     TeacherEnsemble,
     fit_teachers,
     load_teacher,
@@ -234,6 +237,24 @@ def test_transfer_diagnostics_refit_the_rebound_teacher_from_the_isv_dataset(tmp
     for row in rows.values():
         missed = round(30 * (1 - row["interception"]))
         assert row["link_first"] + row["no_contact"] == missed and np.isfinite(row["verdict"])
+
+
+def test_transfer_diagnostics_average_the_runs_own_rebound_predictor_with_more(tmp_path):
+    run = tmp_path / "seed3"
+    held_contacts(40, seed=0).save(run / "isv_dataset.npz")
+    env = Tennis2DEnv(n_joints=5, control="pose")
+    own = ReboundPredictor(hidden=(8,))
+    rebound = ISVChain(AnalyticFK(env.arm), own)
+    CoachGANStudent("MlpPolicy", env, isv_map=rebound).save(run / "student_rebound_speed.zip")
+    args = ["--run", str(run), "--kinds", "--rebound-members", "1", "2"]
+    args += ["--teacher-steps", "5", "--student-seeds", "0", "--steps", "10", "--launches", "30"]
+    diagnostics = "coachgan_transfer_diagnostics"
+    rows = run_benchmark(diagnostics, tmp_path, *args, result="diagnostics.json")["students"]
+    assert list(rows) == [
+        f"rebound_speed, own predictor and {k} more, student seed 0" for k in (0, 1)
+    ]
+    for row in rows.values():
+        assert row["link_first"] + row["no_contact"] == round(30 * (1 - row["interception"]))
 
 
 def test_terminations_study_compares_the_arms_on_a_terminating_env(tmp_path):
