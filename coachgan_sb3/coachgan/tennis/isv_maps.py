@@ -202,10 +202,11 @@ class ReboundEnsemble(nn.Module):
     A student descends its teacher's verdict through the predictor, so it seeks out the bat
     positions where the predictor is wrong in its favour; members fitted from other starts are
     wrong elsewhere, and their mean is harder to fool. On the tennis study's seed 9, rebound
-    students learning through the study's one predictor (refitted teacher, student seeds 9, 0,
-    1) intercepted 0.866-0.896 of the 500 held-out launches, nearly every miss a bat passing
-    just beside the ball; through the mean of that predictor and two more, 0.962-0.972
-    (``benchmarks/RESULTS.md``).
+    students learning through the study's one predictor (student seeds 9, 0, 1) intercepted
+    0.866-0.896 of the 500 held-out launches, nearly every miss a bat passing just beside the
+    ball; through the mean of that predictor and two more, 0.940-0.956
+    (``benchmarks.coachgan_transfer_diagnostics --rebound-members 1 3``,
+    ``benchmarks/RESULTS.md``).
 
     Args:
         members: the fitted predictors, at least one, all of the same condition size.
