@@ -5,12 +5,12 @@ dataset, train the teacher (conditional WGAN-GP on bat positions at contact) and
 teacher (on rebound velocities predicted from bat positions by the mean of three predictors
 fitted on held-bat replays of the expert's contacts and on bat positions that miss the ball,
 far from its path and just beside it), then train 5-joint students with the three ISV maps of
-the paper (actual kinematics, approximated kinematics, ball rebound
-speed), none of which ever steps its env. Compared with the untrained student and the
-fake-expert generator (its bat positions reached by the expert's arm); with ``--baselines``
-(on in the full preset) also with a student trained by distance to the fake expert's ISV (the
-alternative the paper set aside), one trained on the normalised eq. 3 loss and PPO trained
-from scratch on the 5-joint arm for as long as the transfer took.
+the paper (actual kinematics, approximated kinematics, ball rebound speed), none of which ever
+steps its env. Compared with the untrained student and the fake-expert generator (its bat
+positions reached by the expert's arm); with ``--baselines`` (on in the full preset) also with
+a student trained by distance to the fake expert's ISV (the alternative the paper set aside),
+one trained on the normalised eq. 3 loss and PPO trained from scratch on the 5-joint arm for as
+long as the transfer took.
 
 Every model is scored on the same 500 held-out launches: one pose per launch (sampled), arm
 held, ball flown (paper Figure 11); the balls are then played out for the wall accuracy.

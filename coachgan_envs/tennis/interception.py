@@ -87,6 +87,15 @@ def check_interception(
             of the registered ``Tennis2D-v0``.
     """
     court = court or Court()
+    poses, launches = _checked(arm, poses, launches)
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
+    ends, radii = arm.segments(poses)
+    return _first_contacts(arm, court, path, ends, radii)
+
+
+def _checked(arm: ArmSpec, poses: np.ndarray, launches: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(poses, launches)`` as float arrays of shapes ``(B, n_joints)`` and ``(B, 4 or 5)``
+    (one pose broadcast to every launch), or a ValueError naming what is wrong."""
     launches = np.asarray(launches, dtype=np.float64)
     if launches.ndim != 2 or launches.shape[1] not in (4, 5):
         raise ValueError(f"launches must have shape (B, 4) or (B, 5), got {launches.shape}")
@@ -100,10 +109,7 @@ def check_interception(
         )
     if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(launches))):
         raise ValueError("poses and launches must be finite")
-
-    path = ball_paths(launches, court, flight_substeps(court, max_steps))
-    ends, radii = arm.segments(poses)
-    return _first_contacts(arm, court, path, ends, radii)
+    return poses, launches
 
 
 def tool_touches(
@@ -120,8 +126,7 @@ def tool_touches(
     a link behind it that catches it. Arguments as for :func:`check_interception`.
     """
     court = court or Court()
-    launches = np.asarray(launches, dtype=np.float64)
-    poses = np.broadcast_to(np.asarray(poses, dtype=np.float64), (len(launches), arm.n_joints))
+    poses, launches = _checked(arm, poses, launches)
     path = ball_paths(launches, court, flight_substeps(court, max_steps))
     ends, radii = arm.segments(poses)
     return _first_contacts(arm, court, path, ends[:, -1:], radii[-1:]).contact_substep >= 0
