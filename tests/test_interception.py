@@ -131,12 +131,13 @@ def test_check_scores_500_launches_well_under_a_second():
 
 def test_check_rejects_bad_shapes():
     arm = ArmSpec.default(4)
-    with pytest.raises(ValueError, match="launches"):
-        check_interception(arm, np.zeros((3, 4)), np.zeros((3, 3)))
-    with pytest.raises(ValueError, match="poses"):
-        check_interception(arm, np.zeros((3, 5)), np.zeros((3, 4)))
-    with pytest.raises(ValueError, match="finite"):
-        check_interception(arm, np.full((1, 4), np.nan), np.ones((1, 4)))
+    for check in (check_interception, tool_touches):
+        with pytest.raises(ValueError, match="launches"):
+            check(arm, np.zeros((3, 4)), np.zeros((3, 3)))
+        with pytest.raises(ValueError, match="poses"):
+            check(arm, np.zeros((3, 5)), np.zeros((3, 4)))
+        with pytest.raises(ValueError, match="finite"):
+            check(arm, np.full((1, 4), np.nan), np.ones((1, 4)))
     with pytest.raises(ValueError, match="max_steps must be an integer >= 1"):
         check_interception(arm, np.zeros((1, 4)), np.ones((1, 4)), max_steps=0)
 
