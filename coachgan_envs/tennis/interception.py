@@ -86,16 +86,21 @@ def check_interception(
         max_steps: control steps to fly each ball for, an integer >= 1; ``None``: an episode
             of the registered ``Tennis2D-v0``.
     """
-    court = court or Court()
-    poses, launches = _checked(arm, poses, launches)
-    path = ball_paths(launches, court, flight_substeps(court, max_steps))
-    ends, radii = arm.segments(poses)
+    court, path, ends, radii = _held_flights(arm, poses, launches, court, max_steps)
     return _first_contacts(arm, court, path, ends, radii)
 
 
-def _checked(arm: ArmSpec, poses: np.ndarray, launches: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``(poses, launches)`` as float arrays of shapes ``(B, n_joints)`` and ``(B, 4 or 5)``
-    (one pose broadcast to every launch), or a ValueError naming what is wrong."""
+def _held_flights(
+    arm: ArmSpec,
+    poses: np.ndarray,
+    launches: np.ndarray,
+    court: Court | None,
+    max_steps: int | None,
+) -> tuple[Court, np.ndarray, np.ndarray, np.ndarray]:
+    """The court (the default if ``None``), each launch's flight ``(K, B, 2)`` and each pose's
+    capsules ``(ends, radii)`` (:meth:`ArmSpec.segments`), for the arguments of
+    :func:`check_interception`, which it checks (a ValueError naming what is wrong)."""
+    court = court or Court()
     launches = np.asarray(launches, dtype=np.float64)
     if launches.ndim != 2 or launches.shape[1] not in (4, 5):
         raise ValueError(f"launches must have shape (B, 4) or (B, 5), got {launches.shape}")
@@ -109,7 +114,8 @@ def _checked(arm: ArmSpec, poses: np.ndarray, launches: np.ndarray) -> tuple[np.
         )
     if not (np.all(np.isfinite(poses)) and np.all(np.isfinite(launches))):
         raise ValueError("poses and launches must be finite")
-    return poses, launches
+    path = ball_paths(launches, court, flight_substeps(court, max_steps))
+    return (court, path, *arm.segments(poses))
 
 
 def tool_touches(
@@ -125,10 +131,7 @@ def tool_touches(
     front of a tool that would have met the ball, or a tool that passes beside the ball and
     a link behind it that catches it. Arguments as for :func:`check_interception`.
     """
-    court = court or Court()
-    poses, launches = _checked(arm, poses, launches)
-    path = ball_paths(launches, court, flight_substeps(court, max_steps))
-    ends, radii = arm.segments(poses)
+    court, path, ends, radii = _held_flights(arm, poses, launches, court, max_steps)
     return _first_contacts(arm, court, path, ends[:, -1:], radii[-1:]).contact_substep >= 0
 
 
