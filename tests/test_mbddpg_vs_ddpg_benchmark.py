@@ -4,11 +4,14 @@ writes the results the issue asks for."""
 import json
 import math
 
+import gymnasium as gym
+import numpy as np
 import pytest
 import torch
 from helpers import run_benchmark
 
 from benchmarks import mbddpg_setup
+from benchmarks.mbddpg_diagnostics import Diagnostics, action_gradient_cosines
 from benchmarks.mbddpg_setup import ALGORITHMS, ENVS, algorithm_kwargs, env_config
 from benchmarks.mbddpg_vs_ddpg import RESULT_KEYS, median, one_step_error
 from coachgan_sb3.hyperparams import recipe
@@ -131,3 +134,51 @@ def test_one_step_error_is_small_for_a_trained_model_and_about_one_for_the_mean(
         last.bias.zero_()
     mean_change = one_step_error(model, "Pendulum-v1", 1, 300)
     assert trained < 0.2 < 0.5 < mean_change < 2.0
+
+
+class FlippedActionEffect(torch.nn.Module):
+    """G with the same prediction and the opposite derivative: 2 G(x0) - G(x), x0 = x fixed."""
+
+    def __init__(self, net: torch.nn.Module) -> None:
+        super().__init__()
+        self.net = net
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return 2 * self.net(x.detach()) - self.net(x)
+
+
+def test_the_action_gradient_check_follows_the_models_action_derivative():
+    """mbddpg_diagnostics' cosine between the actor's gradient through G and through the
+    simulator: flipping G's action derivative flips it, an action-blind G gives 0."""
+    env_id = "InvertedPendulum-v5"
+    model = mbddpg_setup.make_model(
+        env_id,
+        "ModelBasedDDPG",
+        0,
+        {"learning_starts": 200, "policy_kwargs": {"net_arch": [32]}},
+        {"model_warmup_steps": 200, "policy_kwargs": {"model_net_arch": [32, 32]}},
+    )
+    model.learn(201)
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    states, rng = [], np.random.default_rng(0)
+    for _ in range(20):
+        data = env.unwrapped.data
+        obs = env.unwrapped._get_obs()
+        states.append((obs, data.qpos.copy(), data.qvel.copy()))
+        _, _, terminated, _, _ = env.step(rng.uniform(-0.5, 0.5, 1))
+        if terminated:
+            env.reset(seed=1)
+    cosines = action_gradient_cosines(model, env, states, 0.01)
+    assert cosines.shape == (20,) and np.all(np.abs(cosines) <= 1 + 1e-6)
+    assert np.abs(cosines).min() > 0.99  # one action dimension: each is +1 or -1
+    net = model.dynamics.net
+    model.dynamics.net = FlippedActionEffect(net)
+    np.testing.assert_allclose(action_gradient_cosines(model, env, states, 0.01), -cosines)
+    model.dynamics.net = net
+    with torch.no_grad():
+        net[0].weight[:, -1:] = 0.0  # the action's column: G no longer reads it
+    assert np.all(action_gradient_cosines(model, env, states, 0.01) == 0)
+    # Pendulum-v1 has no simulator state to restore: the check is off there
+    assert Diagnostics(gym.make("Pendulum-v1"), 100, 1, 0, gradient_states=50).gradient_states == 0
+    assert Diagnostics(env, 100, 1, 0, gradient_states=50).gradient_states == 50
