@@ -2,7 +2,8 @@
 ``--episodes`` deterministic episodes and print, on the states the actor visits,
 
 - the mean return,
-- the mean |action| and the fraction of saturated actions,
+- the mean |action| (in the env's units) and the fraction of saturated actions (within 1% of
+  the action space's bound),
 - G's one-step error relative to the true change of state (mean over the dimensions that
   change),
 - the reward model's squared error against the env's rewards (and their variance),
@@ -124,6 +125,8 @@ class Diagnostics(BaseCallback):
             predicted_rewards = model.reward_model(model.dynamics.inputs(s, a)).squeeze(-1)
             reward_error = ((predicted_rewards - r) ** 2).mean()
             value = model.critic(s).mean()
+        bound = th.as_tensor(self.env.action_space.high, dtype=th.float32)
+        saturated = (a.abs() > 0.99 * bound).float().mean()
         gradient = ""
         if sim_states:
             rng = np.random.default_rng(self.num_timesteps)
@@ -137,7 +140,7 @@ class Diagnostics(BaseCallback):
             )
         return (
             f"step {self.num_timesteps}: return {np.mean(returns):.2f}, "
-            f"|a| {a.abs().mean():.2f} (saturated {(a.abs() > 0.99).float().mean():.2f}), "
+            f"|a| {a.abs().mean():.2f} (saturated {saturated:.2f}), "
             f"G relative error {relative:.3f}, reward error {reward_error:.4f} "
             f"(variance {r.var():.4f}), V {value:.2f} vs Monte-Carlo {np.mean(mc):.2f}{gradient}"
         )
