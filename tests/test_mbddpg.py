@@ -344,6 +344,7 @@ def test_same_seed_same_weights():
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
         ({"termination_model": 1}, "termination_model must be True or False, got 1"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),
+        ({"demo_reward_form": "ratio"}, r"demo_reward_form must be one of \('difference'"),
         ({"demo_train_freq": 0}, "demo_train_freq must be an integer >= 1"),
         ({"demonstrations": np.zeros((10, 4))}, r"demonstrations.*\(n, 3\).*\(10, 4\)"),
         ({"demonstrations": np.zeros(3)}, r"demonstrations.*\(n, 3\)"),
@@ -405,11 +406,14 @@ def test_demonstrations_from_npz(tmp_path):
         make_model(demonstrations=str(tmp_path / "bad.npz"))
 
 
+@pytest.mark.parametrize("demo_reward_form", ["difference", "state"])
 @pytest.mark.parametrize("demo_reward", ["replace", "add"])
-def test_demo_reward_changes_the_rewards(demo_reward):
+def test_demo_reward_changes_the_rewards(demo_reward, demo_reward_form):
     # Expert states: the pendulum upright and still
     expert = np.tile(np.array([[1.0, 0.0, 0.0]], dtype=np.float32), (50, 1))
-    model = make_model(demonstrations=expert, demo_reward=demo_reward)
+    model = make_model(
+        demonstrations=expert, demo_reward=demo_reward, demo_reward_form=demo_reward_form
+    )
     before = params(model.demo_discriminator)
     model.learn(150)
     assert not same(before, params(model.demo_discriminator))
@@ -420,9 +424,19 @@ def test_demo_reward_changes_the_rewards(demo_reward):
     with torch.no_grad():
         rewards = model.training_rewards(obs, next_obs, env_rewards)
         disc, norm = model.demo_discriminator, model.normalizer.obs
-        demo = disc(norm(next_obs)) - disc(norm(obs))
+        demo = disc(norm(next_obs))
+        if demo_reward_form == "difference":
+            demo = demo - disc(norm(obs))
+        # The model's reward of (s, a) is the same function of s and G(s, a)
+        model_next_obs, model_rewards, _ = model._model_step(obs, data.actions)
+        model_demo = disc(norm(model_next_obs))
+        if demo_reward_form == "difference":
+            model_demo = model_demo - disc(norm(obs))
+        if demo_reward == "add":
+            model_demo = model_demo + model.reward_model(model.dynamics.inputs(obs, data.actions))
     expected = demo if demo_reward == "replace" else env_rewards + demo
     torch.testing.assert_close(rewards, expected)
+    torch.testing.assert_close(model_rewards, model_demo)
     assert not torch.allclose(rewards, env_rewards)
     # In "replace" mode the env reward is not modelled at all; termination is, in both
     assert ("train/reward_model_loss" in model.logger.name_to_value) == (demo_reward == "add")

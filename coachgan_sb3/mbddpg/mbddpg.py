@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
 DEMO_REWARD_MODES = ("replace", "add")
+DEMO_REWARD_FORMS = ("difference", "state")
 
 
 def _is_npz_file(demonstrations: Any) -> bool:
@@ -144,8 +145,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     Reward from demonstrations: with ``demonstrations``, a WGAN-GP critic L(s) learns to score
     expert states above the agent's (a Lipschitz critic keeps the reward on the scale of a state
-    change), and the reward becomes L(s') - L(s), in place of the environment's
-    (``demo_reward="replace"``) or added to it (``"add"``); the actor then uses L(G(s, a)) - L(s).
+    change), and the reward becomes L(s') - L(s) (``demo_reward_form="difference"``, the paper's)
+    or L(s') (``"state"``), in place of the environment's (``demo_reward="replace"``) or added to
+    it (``"add"``); the actor then uses L(G(s, a)) - L(s) or L(G(s, a)).
 
     Defaults: one set for every env, measured on five benchmark envs (``benchmarks/RESULTS.md``,
     "ModelBasedDDPG on one set of defaults"): one actor-critic update per env step with the
@@ -215,8 +217,16 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             optionally ``next_observations``, also used as expert states); or a Minari dataset
             (a ``minari.MinariDataset``, the id of a local one or the path of its directory:
             every observation of its episodes). ``None``: env reward only.
-        demo_reward: how the demonstration reward L(s') - L(s) is used: ``"replace"`` the
-            environment's reward, or ``"add"`` it to it (ignored without ``demonstrations``).
+        demo_reward: how the demonstration reward is used: ``"replace"`` the environment's
+            reward, or ``"add"`` it to it (ignored without ``demonstrations``).
+        demo_reward_form: the demonstration reward of a transition (s, s'): ``"difference"``,
+            L(s') - L(s), the paper's; or ``"state"``, L(s'). A difference of one potential
+            sums to L(s_T) - L(s_0) over an episode (less the discount's share), so it prices
+            where the agent gets to and how soon, never the way: on Reacher-v5, whose reward
+            charges the torques, it reaches for the target with 10x the expert's torques. L(s')
+            on every step scores each state on the way, and slow expert-like motion with it.
+            L's offset is arbitrary (a WGAN critic's is), which ``"state"`` turns into a reward
+            or a cost for every step lived: mind it where episodes end by termination.
         demo_train_freq: update L every ``demo_train_freq`` gradient steps (an int >= 1;
             ignored without ``demonstrations``).
         stats_window_size: window size for the rollout logging, specifying the number of
@@ -275,6 +285,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         gradient_penalty_weight: float = 10.0,
         demonstrations: "np.ndarray | str | os.PathLike[str] | MinariDataset | None" = None,
         demo_reward: str = "replace",
+        demo_reward_form: str = "difference",
         demo_train_freq: int = 1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -337,6 +348,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 raise ValueError(f"{name} must be True or False, got {flag!r}")
         if demo_reward not in DEMO_REWARD_MODES:
             raise ValueError(f"demo_reward must be one of {DEMO_REWARD_MODES}, got {demo_reward!r}")
+        if demo_reward_form not in DEMO_REWARD_FORMS:
+            raise ValueError(
+                f"demo_reward_form must be one of {DEMO_REWARD_FORMS}, got {demo_reward_form!r}"
+            )
 
         super().__init__(
             policy,
@@ -374,6 +389,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
+        self.demo_reward_form = demo_reward_form
         self.demo_train_freq = demo_train_freq
         self.demonstrations = (
             None
@@ -613,8 +629,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self, obs: torch.Tensor, actions: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
         """G's next state from (s, a), the model's reward (r(s, a); with demonstrations
-        L(G(s, a)) - L(s) in place of it or added to it) and 1 - p_T(s, a), the probability
-        that the episode goes on (``None`` without the termination model)."""
+        L(G(s, a)) - L(s) or L(G(s, a)) in place of it or added to it) and 1 - p_T(s, a), the
+        probability that the episode goes on (``None`` without the termination model)."""
         # G and r read the same (normalised s, a): built once; r's one forward pass gives the
         # reward and the termination logit
         inputs = self.dynamics.inputs(obs, actions)
@@ -644,7 +660,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self, obs: torch.Tensor, next_obs: torch.Tensor, env_rewards: torch.Tensor
     ) -> torch.Tensor:
         """The rewards of real transitions the critic learns from: the env's, or with
-        demonstrations L(s') - L(s) in place of them or added to them (``demo_reward``)."""
+        demonstrations L(s') - L(s) or L(s') (``demo_reward_form``) in place of them or added to
+        them (``demo_reward``)."""
         if self.demo_discriminator is None:
             return env_rewards
         demo_rewards = self._demo_rewards(obs, next_obs)
@@ -652,6 +669,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
 
     def _demo_rewards(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         assert self.demo_discriminator is not None
+        if self.demo_reward_form == "state":
+            return self.demo_discriminator(self.normalizer.obs(next_obs))
         # L(s') and L(s) in one forward pass
         scores = self.demo_discriminator(self.normalizer.obs(torch.cat([next_obs, obs])))
         after, before = scores.chunk(2)
