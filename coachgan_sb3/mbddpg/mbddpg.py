@@ -221,12 +221,15 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             reward, or ``"add"`` it to it (ignored without ``demonstrations``).
         demo_reward_form: the demonstration reward of a transition (s, s'): ``"difference"``,
             L(s') - L(s), the paper's; or ``"state"``, L(s'). A difference of one potential
-            sums to L(s_T) - L(s_0) over an episode (less the discount's share), so it prices
-            where the agent gets to and how soon, never the way: on Reacher-v5, whose reward
-            charges the torques, it reaches for the target with 10x the expert's torques. L(s')
-            on every step scores each state on the way, and slow expert-like motion with it.
-            L's offset is arbitrary (a WGAN critic's is), which ``"state"`` turns into a reward
-            or a cost for every step lived: mind it where episodes end by termination.
+            sums to about L(s_T) - L(s_0) over an episode, so it prices where the agent gets to
+            and how soon, never the way: from demonstrations alone it reached Pendulum-v1's
+            goal, but on Reacher-v5, whose reward charges the torques, it reached for the target
+            with 8-15x the expert's torques and never scored 0.9 of the expert's return in 50000
+            steps. L(s') on every step scores each state on the way; it met that goal on both
+            (``benchmarks/RESULTS.md``). The default is the difference because L's offset is
+            arbitrary (a WGAN critic's is), which ``"state"`` turns into a reward or a cost for
+            every step lived: where episodes end by termination that biases how long the agent
+            wants them to last.
         demo_train_freq: update L every ``demo_train_freq`` gradient steps (an int >= 1;
             ignored without ``demonstrations``).
         stats_window_size: window size for the rollout logging, specifying the number of
