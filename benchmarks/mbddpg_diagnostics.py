@@ -32,10 +32,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from benchmarks.harness import add_kwargs_option, add_seed, study_parser
 from benchmarks.mbddpg_setup import ENVS, make_model
+from coachgan_sb3.mbddpg import ModelBasedDDPG
 
 
 def action_gradient_cosines(
-    model, env: gym.Env, states: list[tuple[np.ndarray, np.ndarray, np.ndarray]], fd_step: float
+    model: ModelBasedDDPG,
+    env: gym.Env,
+    states: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    fd_step: float,
 ) -> np.ndarray:
     """Per visited state ``(obs, qpos, qvel)`` of a MuJoCo ``env``, the cosine between
     d V(G(s, a)) / da and J^T grad V(s') at a = pi(s), s' = G(s, a), J the simulator's
