@@ -54,8 +54,8 @@ def action_gradient_cosines(
         leaf = next_obs.detach().requires_grad_(True)
         (grad_v,) = th.autograd.grad(model.critic(leaf).sum(), leaf)
         (through_model,) = th.autograd.grad((next_obs * grad_v).sum(), a)
-        # The actor's actions are in [-1, 1]; the env's are rescaled, as SB3 does
-        action = low + (a.detach().numpy()[0] + 1.0) * 0.5 * (high - low)
+        # The actor's actions are in [-1, 1]; the env's are SB3's rescaling of them
+        action = model.policy.unscale_action(a.detach().numpy()[0])
         jacobian = []
         for k in range(action.shape[0]):
             ends = []

@@ -424,14 +424,15 @@ def test_demo_reward_changes_the_rewards(demo_reward, demo_reward_form):
     with torch.no_grad():
         rewards = model.training_rewards(obs, next_obs, env_rewards)
         disc, norm = model.demo_discriminator, model.normalizer.obs
-        demo = disc(norm(next_obs))
-        if demo_reward_form == "difference":
-            demo = demo - disc(norm(obs))
+
+        def demo_reward_of(after: torch.Tensor) -> torch.Tensor:
+            score = disc(norm(after))
+            return score - disc(norm(obs)) if demo_reward_form == "difference" else score
+
+        demo = demo_reward_of(next_obs)
         # The model's reward of (s, a) is the same function of s and G(s, a)
         model_next_obs, model_rewards, _ = model._model_step(obs, data.actions)
-        model_demo = disc(norm(model_next_obs))
-        if demo_reward_form == "difference":
-            model_demo = model_demo - disc(norm(obs))
+        model_demo = demo_reward_of(model_next_obs)
         if demo_reward == "add":
             model_demo = model_demo + model.reward_model(model.dynamics.inputs(obs, data.actions))
     expected = demo if demo_reward == "replace" else env_rewards + demo
