@@ -17,9 +17,9 @@ held, ball flown (paper Figure 11); the balls are then played out for the wall a
 Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_teacher_map.png``,
 ``OUT/fig8_solutions.png`` (the first seed's models) and ``OUT/fig11_interception.png``. The seeds
 are the runs of a sweep (:mod:`benchmarks.sweep`): one seed runs in this process, with a worker
-process for the fits that can go beside the expert and the teacher; several run side by side
-as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each kept in
-``OUT/runs/`` as it finishes. Usage::
+process for what can go beside the expert, the teacher and the kinematic students; several run
+side by side as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each
+kept in ``OUT/runs/`` as it finishes. Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~4 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
@@ -72,7 +72,7 @@ from coachgan_sb3 import (
     ReboundPredictor,
 )
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
-from coachgan_sb3.coachgan.teacher import TeacherEnsemble, fit_teachers
+from coachgan_sb3.coachgan.teacher import Teacher, TeacherEnsemble, fit_teachers
 from coachgan_sb3.coachgan.tennis.evaluation import (
     fake_expert_poses,
     first_action_poses,
@@ -120,11 +120,13 @@ PRESETS = {
     # The README's main job: the full preset's expert and students, with a smaller ISV dataset
     # and teacher runs, and without the baselines. Students of 1500 steps had not converged: on
     # seed 7 the actual-kinematics student reached 0.932, the same start 0.966 at 3000 steps.
+    # Teacher starts of 750 steps hold every student goal on ten seeds, as 1500 did; 500 did
+    # not (seed 1: actual kinematics 0.93x the expert). benchmarks/RESULTS.md.
     "small": Preset(
         seeds=1,
         expert_steps=800_000,
         isv_episodes=2000,
-        teacher_steps=1500,
+        teacher_steps=750,
         student_steps=3000,
         baselines=False,
     ),
@@ -194,6 +196,59 @@ def fit_rebound_predictor(
     return ReboundEnsemble([p for p, _ in fitted]), {**mean, "members": members}
 
 
+def student_env() -> gym.Env:
+    """The students' env: the 5-joint arm in pose control (never stepped)."""
+    return gym.make("Tennis2D-v0", n_joints=STUDENT_JOINTS, control="pose")
+
+
+def train_student(
+    teacher: Teacher,
+    isv_map: torch.nn.Module,
+    steps: int,
+    seed: int,
+    path: Path,
+    loss: str = "wgan",
+    progress: bool = False,
+) -> tuple[CoachGANStudent, float]:
+    """A 5-joint student taught by ``teacher`` through ``isv_map`` for ``steps`` steps (0: the
+    untrained student), saved to ``path``; with its training seconds. Built just before it
+    learns, so its draws depend on ``seed`` only, not on the students trained before it or on
+    the process it trains in."""
+    model = CoachGANStudent(
+        "MlpPolicy", student_env(), teacher=teacher, isv_map=isv_map, loss=loss, seed=seed
+    )
+    seconds = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
+    model.save(path)
+    return model, seconds
+
+
+def rebound_transfer(data: ISVDataset, seed: int, preset: Preset, artifacts: Path) -> dict:
+    """The rebound configuration from the expert's contacts ``data``: held-bat replays, the
+    rebound predictor (:func:`fit_rebound_predictor`), its teacher and the student taught
+    through it (saved as ``artifacts/rebound_teacher.pt`` and ``student_rebound_speed.zip``).
+    Returns the predictor's fit report and the seconds of each part."""
+    seconds = {}
+    rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
+    (predictor, report), seconds["rebound_predictor"] = timed(
+        fit_rebound_predictor, rebounds, seed, members=preset.rebound_members
+    )
+    teacher, seconds["rebound_teacher"] = timed(
+        fit_teachers,
+        rebounds.condition,
+        rebounds.bat_position,
+        preset.teacher_steps,
+        preset.teacher_members,
+        seed + REBOUND_TEACHER_SEED_OFFSET,
+        isv_transform=predictor,
+    )
+    teacher.save(artifacts / "rebound_teacher.pt")
+    isv_map = ISVChain(AnalyticFK(ArmSpec.default(STUDENT_JOINTS)), predictor)
+    _, seconds["rebound_speed"] = train_student(
+        teacher, isv_map, preset.student_steps, seed, artifacts / "student_rebound_speed.zip"
+    )
+    return {"predictor_report": report, "seconds": seconds}
+
+
 def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:
     """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
     results, seconds and extras; with ``figures`` it also draws the figures of its models
@@ -220,8 +275,10 @@ def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = 
 def _run_seed(
     seed: int, preset: Preset, progress: bool, log, artifacts: Path, worker: Executor
 ) -> tuple[dict, dict]:
-    """One seed of the study; the fits that do not wait on each other share the two cores: the
-    learned kinematics (in ``worker``) with the expert, the rebound teacher with the teacher."""
+    """One seed of the study; what does not wait on each other shares the two cores: the
+    learned kinematics (in ``worker``) with the expert, then the rebound side (predictor,
+    teacher and student, :func:`rebound_transfer`) with the expert's scoring, the teacher and
+    the kinematic students."""
     torch.manual_seed(seed)
     held = LaunchRanges().sample(np.random.default_rng(HELD_OUT_SEED), preset.held_out)
     arm4, arm5 = ArmSpec.default(EXPERT_JOINTS), ArmSpec.default(STUDENT_JOINTS)
@@ -233,7 +290,7 @@ def _run_seed(
     # Needs nothing but the student's arm, so it learns while the expert does
     learned_fk_job = worker.submit(fit_in_worker, LearnedFK(arm5), seed, seed=seed)
     log(f"[seed {seed}] expert: PPO, up to {preset.expert_steps} steps (to validation 0.98)")
-    with clock("expert: PPO (the learned FK beside it)"):
+    with clock("expert: PPO (learned FK beside)"):
         expert, seconds["expert"] = timed(
             train_expert,
             preset.expert_steps,
@@ -242,17 +299,6 @@ def _run_seed(
             progress_bar=progress,
         )
     extra["expert_steps"] = int(expert.num_timesteps)
-    with clock("expert: scoring"):
-        wrapped = NormalizedPolicy(expert)
-        played = play_policy(wrapped, env4, held)
-        results["expert"] = {
-            **played,
-            "held_pose_interception": interception_score(
-                arm4, first_action_poses(wrapped, env4, held), held
-            ),
-        }
-    log(f"  expert ({extra['expert_steps']} steps): {results['expert']}")
-
     log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
     with clock("ISV dataset"):
         dataset, seconds["isv_dataset"] = timed(
@@ -264,74 +310,72 @@ def _run_seed(
         expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
         dataset.save(artifacts / "isv_dataset.npz")
 
-    log(f"[seed {seed}] rebound predictor: {preset.rebound_members} members")
-    with clock("rebound predictor: replays and fit"):
-        rebounds, seconds["rebound_replays"] = timed(held_bat_rebounds, data, EXPERT_JOINTS)
-        (predictor, extra["rebound_predictor"]), seconds["rebound_predictor"] = timed(
-            fit_rebound_predictor, rebounds, seed, members=preset.rebound_members
-        )
+    # The rebound side (predictor, teacher, student) needs only the contacts, so it runs on
+    # the second core while this one teaches and trains the kinematic students.
+    log(
+        f"[seed {seed}] rebound predictor ({preset.rebound_members} members), teacher and "
+        "student beside the kinematic teacher and students"
+    )
+    with clock("rebound side (here only in a one-CPU task)"):
+        rebound_job = worker.submit(in_worker, rebound_transfer, data, seed, preset, artifacts)
+    with clock("expert: scoring (rebound side beside)"):
+        wrapped = NormalizedPolicy(expert)
+        played = play_policy(wrapped, env4, held)
+        results["expert"] = {
+            **played,
+            "held_pose_interception": interception_score(
+                arm4, first_action_poses(wrapped, env4, held), held
+            ),
+        }
+    log(f"  expert ({extra['expert_steps']} steps): {results['expert']}")
 
     log(
-        f"[seed {seed}] teachers: {preset.teacher_members} starts x {preset.teacher_steps} steps "
+        f"[seed {seed}] teacher: {preset.teacher_members} starts x {preset.teacher_steps} steps "
         f"each on {len(data)} contacts"
     )
-    with clock("teachers (the rebound teacher beside)"):
-        members = preset.teacher_members
-        rebound_job = worker.submit(
-            in_worker,
-            fit_teachers,
-            rebounds.condition,
-            rebounds.bat_position,
-            preset.teacher_steps,
-            members,
-            seed + REBOUND_TEACHER_SEED_OFFSET,
-            isv_transform=predictor,
-        )
+    with clock("teacher (rebound side beside)"):
         teacher, seconds["teacher"] = timed(
-            fit_teachers, data.condition, data.bat_position, preset.teacher_steps, members, seed
+            fit_teachers,
+            data.condition,
+            data.bat_position,
+            preset.teacher_steps,
+            preset.teacher_members,
+            seed,
         )
         extra["teacher_calibration"] = teacher.calibration
         teacher.save(artifacts / "teacher.pt")
-        rebound_teacher, seconds["rebound_teacher"] = rebound_job.result()
-        rebound_teacher.save(artifacts / "rebound_teacher.pt")
         learned_fk, extra["learned_fk_error_m"], seconds["learned_fk"] = learned_fk_job.result()
 
-    def student(teacher, isv_map, loss="wgan"):
-        return CoachGANStudent(
-            "MlpPolicy",
-            gym.make("Tennis2D-v0", n_joints=STUDENT_JOINTS, control="pose"),
-            teacher=teacher,
-            isv_map=isv_map,
-            loss=loss,
-            seed=seed,
-        )
-
-    students = {
-        "untrained_student": (student(teacher, AnalyticFK(arm5)), 0),
-        "actual_kinematics": (student(teacher, AnalyticFK(arm5)), preset.student_steps),
-        "approximated_kinematics": (student(teacher, learned_fk), preset.student_steps),
-        "rebound_speed": (
-            student(rebound_teacher, ISVChain(AnalyticFK(arm5), predictor)),
-            preset.student_steps,
-        ),
+    kinematic = {
+        "untrained_student": (AnalyticFK(arm5), "wgan", 0),
+        "actual_kinematics": (AnalyticFK(arm5), "wgan", preset.student_steps),
+        "approximated_kinematics": (learned_fk, "wgan", preset.student_steps),
     }
     if preset.baselines:
-        students["distance_to_fake_expert"] = (
-            student(teacher, AnalyticFK(arm5), loss="distance"),
-            preset.student_steps,
-        )
-        students["normalized_loss_eq3"] = (
-            student(teacher, AnalyticFK(arm5), loss="normalized"),
-            preset.student_steps,
-        )
-    for name, (model, steps) in students.items():
+        kinematic["distance_to_fake_expert"] = (AnalyticFK(arm5), "distance", preset.student_steps)
+        kinematic["normalized_loss_eq3"] = (AnalyticFK(arm5), "normalized", preset.student_steps)
+    students = {}
+    for name, (isv_map, loss, steps) in kinematic.items():
         log(f"[seed {seed}] student {name}: {steps} steps")
-        with clock("students: training"):
-            seconds[name] = timed(model.learn, steps, progress_bar=progress)[1] if steps else 0.0
-            model.save(artifacts / f"student_{name}.zip")
+        with clock("students: training (rebound side beside)"):
+            students[name], seconds[name] = train_student(
+                teacher, isv_map, steps, seed, artifacts / f"student_{name}.zip", loss, progress
+            )
+
+    with clock("waiting for the rebound side"):
+        rebound = rebound_job.result()[0]
+    seconds.update(rebound["seconds"])
+    extra["rebound_predictor"] = rebound["predictor_report"]
+    log("  rebound side: " + ", ".join(f"{k} {v:.1f} s" for k, v in rebound["seconds"].items()))
+    students["rebound_speed"] = CoachGANStudent.load(
+        artifacts / "student_rebound_speed.zip", env=student_env()
+    )
+    # Scored in the paper's order, the baselines last
+    order = ["untrained_student", "actual_kinematics", "approximated_kinematics", "rebound_speed"]
+    students = {name: students[name] for name in order + [n for n in students if n not in order]}
+    for name, model in students.items():
         with clock("students, fake expert: scoring"):
-            poses = model.sample_poses(held, seed=seed)
-            results[name] = score_held_poses(arm5, env5, poses, held)
+            results[name] = score_held_poses(arm5, env5, model.sample_poses(held, seed=seed), held)
         log(f"  {name}: {results[name]}")
 
     with clock("students, fake expert: scoring"):
@@ -366,7 +410,7 @@ def _run_seed(
 
     figures = {
         "teacher": teacher,
-        "students": {k: m for k, (m, _) in students.items()},
+        "students": students,
         "expert": wrapped,
         "held": held,
     }

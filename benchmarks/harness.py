@@ -67,8 +67,9 @@ def print_stage_times(stage_seconds: Sequence[Mapping[str, float]], total: float
             stages[stage] = stages.get(stage, 0.0) + value
     stages["other (start-up, worker process, files)"] = total - sum(stages.values())
     print(f"\nWhere the {total:.0f} s went:")
+    width = max(len(stage) for stage in stages)
     print_table(
-        [("stage", "<40"), ("s", ">7.1f"), ("share", ">7.1%")],
+        [("stage", f"<{width}"), ("s", ">7.1f"), ("share", ">7.1%")],
         [(stage, value, value / total) for stage, value in stages.items()],
     )
 

@@ -10,9 +10,9 @@ import pytest
 from helpers import ROOT, held_contacts, run_benchmark
 
 from benchmarks.coachgan_reacher import STUDENT_ARMS
-from benchmarks.coachgan_transfer import _expert_contact, _shown_launches
+from benchmarks.coachgan_transfer import _expert_contact, _shown_launches, train_student
 from benchmarks.harness import StageClock, print_stage_times
-from coachgan_envs import LaunchRanges, Tennis2DEnv
+from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
 from coachgan_envs.datasets import GoalISVDataset
 from coachgan_envs.tennis.solver import find_intercepting_poses
 from coachgan_sb3.coachgan import (
@@ -162,6 +162,30 @@ def test_transfer_figures_show_launches_the_expert_intercepted():
     missed = _shown_launches(folded, env, held)
     np.testing.assert_array_equal([c for c, _ in missed], held[:2])
     assert all(np.isnan(bat).all() for _, bat in missed)
+
+
+def test_a_study_student_depends_on_its_seed_alone(tmp_path):
+    """The main job trains students in two processes, in whatever order they come: a student's
+    draws must not depend on the students trained before it, and its saved file loads back
+    the same poses."""
+    data = held_contacts(12, seed=0)
+    teacher = ConditionalWGANGP(5, 2, hidden=(16,))
+    teacher.fit(data.condition, data.bat_position, n_steps=5)
+    fk, launches = (
+        AnalyticFK(ArmSpec.default(5)),
+        LaunchRanges().sample(np.random.default_rng(1), 20),
+    )
+    first, _ = train_student(teacher, fk, 20, 3, tmp_path / "first.zip")
+    train_student(teacher, fk, 20, 4, tmp_path / "between.zip")  # moves torch's global state
+    second, _ = train_student(teacher, fk, 20, 3, tmp_path / "second.zip")
+    other, _ = train_student(teacher, fk, 20, 4, tmp_path / "other.zip")
+    poses = first.sample_poses(launches, seed=3)
+    np.testing.assert_array_equal(second.sample_poses(launches, seed=3), poses)
+    assert not np.array_equal(other.sample_poses(launches, seed=3), poses)
+    loaded = CoachGANStudent.load(
+        tmp_path / "first.zip", env=Tennis2DEnv(n_joints=5, control="pose")
+    )
+    np.testing.assert_array_equal(loaded.sample_poses(launches, seed=3), poses)
 
 
 def test_the_stage_clock_sums_a_stage_that_runs_twice_and_prints_the_rest(capsys):
