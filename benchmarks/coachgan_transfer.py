@@ -21,7 +21,7 @@ process for what can go beside the expert, the teacher and the kinematic student
 side by side as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each
 kept in ``OUT/runs/`` as it finishes. Usage::
 
-    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~4 min
+    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
 """
 
@@ -120,13 +120,13 @@ PRESETS = {
     # The README's main job: the full preset's expert and students, with a smaller ISV dataset
     # and teacher runs, and without the baselines. Students of 1500 steps had not converged: on
     # seed 7 the actual-kinematics student reached 0.932, the same start 0.966 at 3000 steps.
-    # Teacher starts of 750 steps hold every student goal on ten seeds, as 1500 did; 500 did
-    # not (seed 1: actual kinematics 0.93x the expert). benchmarks/RESULTS.md.
+    # Teacher starts of 1000 steps hold every student goal on ten seeds, as 1500 did; 750 and
+    # 500 did not (seed 7: rebound speed 0.88x the expert; seed 1: actual kinematics 0.93x).
     "small": Preset(
         seeds=1,
         expert_steps=800_000,
         isv_episodes=2000,
-        teacher_steps=750,
+        teacher_steps=1000,
         student_steps=3000,
         baselines=False,
     ),
