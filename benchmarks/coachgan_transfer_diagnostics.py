@@ -1,5 +1,7 @@
 """Why does a tennis student miss? One seed of ``benchmarks.coachgan_transfer``, from the
-teachers and ISV maps its students saved, students retrained with several student seeds.
+teachers and ISV maps its students saved, students retrained with several student seeds. The
+student seed that is the study's own seed gives the study's student again (the study builds
+each student just before it learns).
 
 For every (student kind, student seed) it reports, on the study's 500 held-out launches:
 
