@@ -1,5 +1,6 @@
-"""Torch building blocks written once for both algorithms: MLPs, standardisation, the WGAN-GP
-gradient penalty and critic step, and gradient freezing."""
+"""Torch building blocks written once for both algorithms: MLPs, standardisation, fused Adam's
+arguments, the WGAN-GP gradient penalty (in closed form for ReLU MLPs) and critic step, and
+gradient freezing."""
 
 from __future__ import annotations
 
@@ -42,6 +43,26 @@ def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Ten
     return torch.tensor(np.asarray(array, dtype=np.float32), device=device)
 
 
+#: Keyword arguments of Adam that choose its implementation: given one, the caller's choice holds.
+_ADAM_IMPLEMENTATION_KWARGS = frozenset({"fused", "foreach", "differentiable"})
+
+
+def fused_adam_kwargs(
+    optimizer_class: type[torch.optim.Optimizer], optimizer_kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """``optimizer_kwargs``, plus ``fused=True`` for Adam unless they choose its implementation.
+
+    Fused Adam updates each tensor in one pass, where the default makes about ten (on one CPU
+    thread it halves the step of a [400, 300] network); its results differ from the default's
+    in the last bits of float32 only.
+    """
+    if optimizer_class is torch.optim.Adam and not _ADAM_IMPLEMENTATION_KWARGS & set(
+        optimizer_kwargs
+    ):
+        return {**optimizer_kwargs, "fused": True}
+    return optimizer_kwargs
+
+
 def fit_regression(
     net: nn.Module,
     inputs: torch.Tensor,
@@ -64,6 +85,44 @@ def fit_regression(
         schedule.step()
 
 
+def relu_mlp_layers(module: nn.Module) -> list[nn.Linear] | None:
+    """The linear layers of ``module`` if it is a ReLU MLP of one output (an ``nn.Sequential``
+    alternating ``nn.Linear`` and ``nn.ReLU``, a linear layer last, as :func:`mlp` builds);
+    ``None`` otherwise."""
+    if not isinstance(module, nn.Sequential) or len(module) % 2 == 0:
+        return None
+    linears, activations = list(module)[::2], list(module)[1::2]
+    if not (
+        all(type(m) is nn.Linear for m in linears)
+        and all(type(m) is nn.ReLU for m in activations)
+        and linears[-1].out_features == 1
+    ):
+        return None
+    return linears
+
+
+def relu_mlp_input_gradient(linears: Sequence[nn.Linear], x: torch.Tensor) -> torch.Tensor:
+    """``d mlp(x) / dx`` row by row, ``(B, in_dim)``, for the ReLU MLP of ``linears``
+    (:func:`relu_mlp_layers`), differentiable in the weights.
+
+    The ReLUs' on/off pattern at ``x`` is locally constant, so the gradient is the product of
+    the weights masked by it: one forward pass without a graph for the pattern, then a few
+    matrix products, where autograd would keep the forward pass's graph and differentiate its
+    backward pass (twice the work, ``wgan_critic_step``'s penalty being most of a critic step).
+    """
+    masks = []
+    with torch.no_grad():
+        h = x
+        for linear in linears[:-1]:
+            z = linear(h)
+            masks.append(z > 0)
+            h = torch.relu(z)
+    grad = linears[-1].weight.expand(x.shape[0], -1)
+    for linear, mask in zip(reversed(linears[:-1]), reversed(masks), strict=True):
+        grad = (grad * mask) @ linear.weight
+    return grad
+
+
 def wgan_critic_step(
     critic: nn.Module,
     optimizer: torch.optim.Optimizer,
@@ -76,6 +135,10 @@ def wgan_critic_step(
     """One WGAN-GP update of ``critic`` (Gulrajani et al. 2017): minimise
     ``critic(fake) - critic(real) + penalty_weight * (||grad critic(x_hat)|| - 1)^2`` at
     ``x_hat = eps * real + (1 - eps) * fake``.
+
+    A ReLU MLP critic (:func:`relu_mlp_layers`) gets the penalty's gradient in closed form
+    (:func:`relu_mlp_input_gradient`), any other through autograd's double backward; the two
+    agree to float32 rounding.
 
     Args:
         critic: the critic; it reads ``cat([condition, x])`` when a condition is given.
@@ -90,17 +153,27 @@ def wgan_critic_step(
         The loss, the Wasserstein estimate ``mean critic(real) - mean critic(fake)`` and the
         penalty, detached.
     """
-    b = real.shape[0]
+    b, d = real.shape
     if eps is None:
         eps = torch.rand(b, 1, device=real.device)
-    x_hat = (eps * real + (1 - eps) * fake).requires_grad_(True)
-    # Real, fake and interpolated rows in one forward pass: the nets are small, so the number
-    # of calls, not their size, sets the time.
-    samples = torch.cat([real, fake, x_hat])
-    inputs = samples if condition is None else torch.cat([condition.repeat(3, 1), samples], -1)
-    out = critic(inputs)
+    x_hat = eps * real + (1 - eps) * fake
+
+    def with_condition(samples: torch.Tensor) -> torch.Tensor:
+        if condition is None:
+            return samples
+        return torch.cat([condition.repeat(samples.shape[0] // b, 1), samples], -1)
+
+    linears = relu_mlp_layers(critic)
+    if linears is None:
+        x_hat.requires_grad_(True)
+        # Real, fake and interpolated rows in one forward pass: the nets are small, so the
+        # number of calls, not their size, sets the time.
+        out = critic(with_condition(torch.cat([real, fake, x_hat])))
+        (grad,) = torch.autograd.grad(out[2 * b :].sum(), x_hat, create_graph=True)
+    else:
+        out = critic(with_condition(torch.cat([real, fake])))
+        grad = relu_mlp_input_gradient(linears, with_condition(x_hat))[:, -d:]
     d_real, d_fake = out[:b].mean(), out[b : 2 * b].mean()
-    (grad,) = torch.autograd.grad(out[2 * b :].sum(), x_hat, create_graph=True)
     penalty = ((grad.norm(dim=-1) - 1.0) ** 2).mean()
     loss = d_fake - d_real + penalty_weight * penalty
     optimizer.zero_grad(set_to_none=True)

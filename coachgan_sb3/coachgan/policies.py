@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 
 from coachgan_envs.checks import check_int, check_ints
-from coachgan_sb3.nn import mlp
+from coachgan_sb3.nn import fused_adam_kwargs, mlp
 
 ObsType = TypeVar("ObsType", np.ndarray, torch.Tensor)
 
@@ -56,7 +56,9 @@ class CoachGANPolicy(BasePolicy):
         condition_low, condition_high: bounds of the condition (the env's ``condition_space``).
         net_arch: hidden layer widths, each >= 1 (paper: two layers of 128 ReLU units).
         latent_dim: size of the noise ``z``, >= 1 (paper: 16).
-        optimizer_class, optimizer_kwargs: the generator's optimiser.
+        optimizer_class, optimizer_kwargs: the generator's optimiser; Adam is fused
+            (:func:`~coachgan_sb3.nn.fused_adam_kwargs`) unless ``optimizer_kwargs`` set
+            ``fused``, ``foreach`` or ``differentiable``.
         condition_slice: ``(start, stop)`` of the condition in the observation (the env's
             ``condition_slice``, e.g. PlanarReacher's target), ``stop - start`` equal to
             ``len(condition_low)``; ``None``: the last entries.
@@ -96,7 +98,9 @@ class CoachGANPolicy(BasePolicy):
         self.register_buffer("condition_half", torch.as_tensor(np.maximum((high - low) / 2, 1e-6)))
         self.generator = mlp(low.size + self.latent_dim, action_space.shape[0], self.net_arch)
         self.optimizer = self.optimizer_class(
-            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+            self.parameters(),
+            lr=lr_schedule(1),
+            **fused_adam_kwargs(self.optimizer_class, self.optimizer_kwargs),
         )
 
     @property

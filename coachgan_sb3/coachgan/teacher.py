@@ -129,11 +129,12 @@ class ConditionalWGANGP(nn.Module):
             copy.deepcopy(self.critic).requires_grad_(False) if self.critic_average else None
         )
         self.generator = mlp(condition_dim + latent_dim, sample_dim, self.hidden)
+        # Fused Adam: one pass per tensor where the default makes about ten
         self.critic_optimizer = torch.optim.Adam(
-            self.critic.parameters(), lr=learning_rate, betas=self.betas
+            self.critic.parameters(), lr=learning_rate, betas=self.betas, fused=True
         )
         self.generator_optimizer = torch.optim.Adam(
-            self.generator.parameters(), lr=learning_rate, betas=self.betas
+            self.generator.parameters(), lr=learning_rate, betas=self.betas, fused=True
         )
         # Mean critic scores on expert data and on guesses (set by calibrate) and whether the
         # standardisers were fitted; buffers, so they travel with the state dict.

@@ -37,29 +37,10 @@ from stable_baselines3.td3.policies import Actor
 from torch import nn
 
 from coachgan_envs.checks import check_ints
-from coachgan_sb3.nn import Standardizer
+from coachgan_sb3.nn import Standardizer, fused_adam_kwargs
 
 # WGAN-GP critics are usually trained with a low first-moment decay (Gulrajani et al. 2017).
 CRITIC_ADAM_BETAS = (0.5, 0.9)
-
-#: Keyword arguments of Adam that choose its implementation: given one, the caller's choice holds.
-_ADAM_IMPLEMENTATION_KWARGS = frozenset({"fused", "foreach", "differentiable"})
-
-
-def fused_adam_kwargs(
-    optimizer_class: type[torch.optim.Optimizer], optimizer_kwargs: dict[str, Any]
-) -> dict[str, Any]:
-    """``optimizer_kwargs``, plus ``fused=True`` for Adam unless they choose its implementation.
-
-    Fused Adam updates each tensor in one pass, where the default makes about ten (on one CPU
-    thread it halves the step of a [400, 300] network); its results differ from the default's
-    in the last bits of float32 only.
-    """
-    if optimizer_class is torch.optim.Adam and not _ADAM_IMPLEMENTATION_KWARGS & set(
-        optimizer_kwargs
-    ):
-        return {**optimizer_kwargs, "fused": True}
-    return optimizer_kwargs
 
 
 class ReplayNormalizer(nn.Module):
@@ -277,8 +258,8 @@ class ModelBasedDDPGPolicy(BasePolicy):
         optimizer_class: the optimizer to use, ``torch.optim.Adam`` by default.
         optimizer_kwargs: additional keyword arguments, excluding the learning rate, to pass to
             the actor, critic, G and r optimizers (D_m and L use Adam with betas (0.5, 0.9)).
-            Adam is fused (``fused=True``, :func:`fused_adam_kwargs`) unless they set
-            ``fused``, ``foreach`` or ``differentiable``; D_m's and L's always are.
+            Adam is fused (``fused=True``, :func:`~coachgan_sb3.nn.fused_adam_kwargs`) unless
+            they set ``fused``, ``foreach`` or ``differentiable``; D_m's and L's always are.
 
     Raises:
         ValueError: for a ``net_arch`` dict with keys other than ``"pi"`` and ``"vf"``, or a
