@@ -89,7 +89,8 @@ def relu_mlp_layers(module: nn.Module) -> list[nn.Linear] | None:
     """The linear layers of ``module`` if it is a ReLU MLP of one output (an ``nn.Sequential``
     alternating ``nn.Linear`` and ``nn.ReLU``, a linear layer last, as :func:`mlp` builds);
     ``None`` otherwise."""
-    if not isinstance(module, nn.Sequential) or len(module) % 2 == 0:
+    # Exactly nn.Sequential: a subclass may compute something else in its forward
+    if type(module) is not nn.Sequential or len(module) % 2 == 0:
         return None
     linears, activations = list(module)[::2], list(module)[1::2]
     if not (

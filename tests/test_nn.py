@@ -27,6 +27,12 @@ def test_only_one_output_relu_mlps_get_the_closed_form():
     assert relu_mlp_layers(Wrapped(mlp(4, 1, [8]))) is None
     assert relu_mlp_layers(nn.Sequential(nn.Linear(4, 8), nn.ReLU())) is None  # ends in ReLU
 
+    class Doubled(nn.Sequential):
+        def forward(self, x: torch.Tensor) -> torch.Tensor:
+            return 2 * super().forward(x)
+
+    assert relu_mlp_layers(Doubled(*mlp(4, 1, [8]))) is None
+
 
 def test_closed_form_input_gradient_matches_autograd_with_its_weight_gradients():
     torch.manual_seed(0)
