@@ -1,6 +1,6 @@
 #!/bin/bash
 # Side by side on a quiet machine: the job before (fe72e1c) and after (57b9695), seed 0, each timed whole
-# /tmp/tm_before and /tmp/tm_after are fresh clones of the two commits; pair 2 ran "after before".
+# /tmp/tm_before and /tmp/tm_after are fresh clones of the two commits; pairs 2 and 4 ran "after before".
 for name in before after; do
   cd /tmp/tm_$name
   rm -rf /tmp/tm_out_$name
