@@ -19,14 +19,21 @@ Writes ``OUT/results.json``, ``OUT/fig6_adversarial_losses.png``, ``OUT/fig7_tea
 are the runs of a sweep (:mod:`benchmarks.sweep`): one seed runs in this process, with a worker
 process for what can go beside the expert, the teacher and the kinematic students; several run
 side by side as one-CPU Ray tasks (``--serial``: one after another, each with its worker), each
-kept in ``OUT/runs/`` as it finishes. Usage::
+kept in ``OUT/runs/`` as it finishes. ``--expert-from RUN`` takes each seed's expert and ISV
+dataset from an earlier run's ``--out`` folder instead of training them (the same seed gave
+them, so everything after them is what that run would compute with the new settings): a
+teacher or student setting is tried on many seeds without training their experts again.
+Usage::
 
     python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
+    python -m benchmarks.coachgan_transfer --out runs/steps500 --expert-from runs/transfer \
+        --teacher-steps 500
 """
 
 from __future__ import annotations
 
+import json
 import time
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
@@ -35,6 +42,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecNormalize
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from benchmarks.callbacks import TimeBudget
@@ -80,7 +89,7 @@ from coachgan_sb3.coachgan.tennis.evaluation import (
     play_policy,
     score_held_poses,
 )
-from coachgan_sb3.coachgan.tennis.expert import train_expert
+from coachgan_sb3.coachgan.tennis.expert import make_tennis_vec_env, train_expert
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds, record_isv
 from coachgan_sb3.coachgan.tennis.isv_maps import near_misses
 
@@ -91,6 +100,9 @@ HELD_OUT_SEED = 12_345
 REBOUND_TEACHER_SEED_OFFSET = 50
 #: The rebound predictor's members are seeded this far apart.
 REBOUND_MEMBER_SEED_STRIDE = 1000
+#: What ``--expert-from`` reads of an earlier run, per seed: the expert, its observation
+#: statistics and its ISV dataset (in ``seed{K}/``), and the run's record (its seconds).
+SAVED_EXPERT_FILES = ("expert_ppo.zip", "expert_vecnormalize.pkl", "isv_dataset.npz")
 
 
 @dataclass(frozen=True)
@@ -249,14 +261,42 @@ def rebound_transfer(data: ISVDataset, seed: int, preset: Preset, artifacts: Pat
     return {"predictor_report": report, "seconds": seconds}
 
 
-def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = False) -> dict:
+def missing_saved_expert(run: Path, seed: int) -> list[Path]:
+    """The files ``--expert-from run`` needs for ``seed`` that ``run`` lacks."""
+    needed = [run / f"seed{seed}" / name for name in SAVED_EXPERT_FILES]
+    return [path for path in [*needed, run / "runs" / f"seed{seed}.json"] if not path.is_file()]
+
+
+def load_saved_expert(run: Path, seed: int) -> tuple[PPO, ISVDataset, dict]:
+    """Seed ``seed``'s expert (its observation statistics frozen), ISV dataset and its run's
+    record (``seconds`` and ``extra``) from ``run``, the ``--out`` folder of an earlier run."""
+    folder = run / f"seed{seed}"
+    venv = VecNormalize.load(
+        str(folder / "expert_vecnormalize.pkl"), make_tennis_vec_env(1, seed, EXPERT_JOINTS)
+    )
+    venv.training = False
+    expert = PPO.load(folder / "expert_ppo.zip", env=venv)
+    record = json.loads((run / "runs" / f"seed{seed}.json").read_text())["result"]
+    return expert, ISVDataset.load(folder / "isv_dataset.npz"), record
+
+
+def run_seed(
+    seed: int,
+    preset: dict,
+    out: str,
+    figures: bool,
+    expert_from: str | None = None,
+    progress: bool = False,
+) -> dict:
     """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
     results, seconds and extras; with ``figures`` it also draws the figures of its models
-    (the study's first seed)."""
+    (the study's first seed). With ``expert_from`` (the folder of an earlier run) the expert
+    and its ISV dataset are that run's, their seconds and steps as it recorded them."""
     preset = Preset(**preset)
     out = Path(out)
     artifacts = out / f"seed{seed}"
     artifacts.mkdir(parents=True, exist_ok=True)
+    saved = None if expert_from is None else Path(expert_from)
     with (artifacts / "log.txt").open("w") as log_file, second_core() as worker:
 
         def log(msg: str) -> None:
@@ -266,14 +306,20 @@ def run_seed(seed: int, preset: dict, out: str, figures: bool, progress: bool = 
 
         # Progress bars of tasks running side by side would garble each other
         progress = progress and not in_one_cpu_task()
-        result, models = _run_seed(seed, preset, progress, log, artifacts, worker)
+        result, models = _run_seed(seed, preset, progress, log, artifacts, worker, saved)
     if figures:
         make_seed_figures(models, out)
     return result
 
 
 def _run_seed(
-    seed: int, preset: Preset, progress: bool, log, artifacts: Path, worker: Executor
+    seed: int,
+    preset: Preset,
+    progress: bool,
+    log,
+    artifacts: Path,
+    worker: Executor,
+    saved: Path | None,
 ) -> tuple[dict, dict]:
     """One seed of the study; what does not wait on each other shares the two cores: the
     learned kinematics (in ``worker``) with the expert, then the rebound side (predictor,
@@ -289,21 +335,30 @@ def _run_seed(
 
     # Needs nothing but the student's arm, so it learns while the expert does
     learned_fk_job = worker.submit(fit_in_worker, LearnedFK(arm5), seed, seed=seed)
-    log(f"[seed {seed}] expert: PPO, up to {preset.expert_steps} steps (to validation 0.98)")
-    with clock("expert: PPO (learned FK beside)"):
-        expert, seconds["expert"] = timed(
-            train_expert,
-            preset.expert_steps,
-            seed=seed,
-            n_joints=EXPERT_JOINTS,
-            progress_bar=progress,
-        )
-    extra["expert_steps"] = int(expert.num_timesteps)
-    log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
+    if saved is None:
+        log(f"[seed {seed}] expert: PPO, up to {preset.expert_steps} steps (to validation 0.98)")
+        with clock("expert: PPO (learned FK beside)"):
+            expert, seconds["expert"] = timed(
+                train_expert,
+                preset.expert_steps,
+                seed=seed,
+                n_joints=EXPERT_JOINTS,
+                progress_bar=progress,
+            )
+        extra["expert_steps"] = int(expert.num_timesteps)
+        log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} episodes")
+        with clock("ISV dataset"):
+            dataset, seconds["isv_dataset"] = timed(
+                record_isv, expert, preset.isv_episodes, seed=seed + 1
+            )
+    else:
+        log(f"[seed {seed}] expert and ISV dataset: loaded from {saved}")
+        with clock("expert and ISV dataset: loaded"):
+            expert, dataset, record = load_saved_expert(saved, seed)
+        for key in ("expert", "isv_dataset"):
+            seconds[key] = record["seconds"][key]
+        extra.update(expert_from=str(saved), expert_steps=record["extra"]["expert_steps"])
     with clock("ISV dataset"):
-        dataset, seconds["isv_dataset"] = timed(
-            record_isv, expert, preset.isv_episodes, seed=seed + 1
-        )
         data = dataset.intercepted_only()
         extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
         expert.save(artifacts / "expert_ppo.zip")
@@ -544,13 +599,27 @@ def main() -> None:
         "--baselines", action="store_true", help="also run the baselines (the full preset does)"
     )
     parser.add_argument("--no-progress", action="store_true")
+    overrides = {
+        "teacher_members": "number of teacher starts",
+        "teacher_steps": "steps of each teacher start",
+        "student_steps": "steps of each trained student",
+    }
+    for field, what in overrides.items():
+        flag = "--" + field.replace("_", "-")
+        parser.add_argument(flag, type=int, help=f"override the preset's {what}")
     parser.add_argument(
-        "--teacher-members", type=int, help="override the preset's number of teacher starts"
+        "--expert-from",
+        type=Path,
+        metavar="RUN",
+        help="take each seed's expert and ISV dataset from RUN, the --out folder of an earlier "
+        "run of this study, instead of training them",
     )
     add_sweep_options(parser)
     args = parser.parse_args()
-    if args.teacher_members is not None and args.teacher_members < 1:
-        parser.error(f"--teacher-members must be >= 1, got {args.teacher_members}")
+    for field in overrides:
+        value = getattr(args, field)
+        if value is not None and value < 1:
+            parser.error(f"--{field.replace('_', '-')} must be >= 1, got {value}")
     start = time.perf_counter()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
 
@@ -559,15 +628,30 @@ def main() -> None:
         preset,
         seeds=preset.seeds if args.seeds is None else args.seeds,
         baselines=preset.baselines or args.baselines,
-        teacher_members=args.teacher_members or preset.teacher_members,
+        **{f: getattr(args, f) for f in overrides if getattr(args, f) is not None},
     )
-    args.out.mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + preset.seeds)
+    expert_from = None
+    if args.expert_from is not None:
+        missing = [p for seed in seeds for p in missing_saved_expert(args.expert_from, seed)]
+        if missing:
+            parser.error(
+                f"--expert-from {args.expert_from} lacks what the seeds need: "
+                + ", ".join(map(str, missing))
+            )
+        expert_from = str(args.expert_from.resolve())
+    args.out.mkdir(parents=True, exist_ok=True)
     runs = [
         Run(
             f"seed{seed}",
             run_seed,
-            dict(seed=seed, preset=asdict(preset), out=str(args.out), figures=seed == seeds[0]),
+            dict(
+                seed=seed,
+                preset=asdict(preset),
+                out=str(args.out),
+                figures=seed == seeds[0],
+                expert_from=expert_from,
+            ),
             untracked=dict(progress=not args.no_progress),
         )
         for seed in seeds

@@ -55,6 +55,20 @@ def test_coachgan_transfer_smoke(tmp_path):
     ):
         assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
 
+    # The same seed from the run's saved expert and ISV dataset: everything after them again
+    again = run_benchmark(
+        "coachgan_transfer", tmp_path / "again", "--preset", "smoke", "--no-progress",
+        "--expert-from", str(tmp_path),
+    )  # fmt: skip
+    first, second = results["per_seed"][0], again["per_seed"][0]
+    # PPO from scratch trains for the transfer's wall time, so its steps are the machine's
+    del first["results"]["ppo_scratch_5_joints"], second["results"]["ppo_scratch_5_joints"]
+    assert second["results"] == first["results"]
+    for key in ("expert", "isv_dataset"):
+        assert second["seconds"][key] == first["seconds"][key]
+    assert second["extra"]["expert_from"] == str(tmp_path.resolve())
+    assert second["extra"]["expert_steps"] == first["extra"]["expert_steps"]
+
 
 @pytest.mark.slow
 def test_coachgan_reacher_smoke(tmp_path):
@@ -323,3 +337,21 @@ def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_pa
         timeout=120,
     )
     assert done.returncode == 2 and "--teacher-members must be >= 1, got 0" in done.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--teacher-steps", "0"], "--teacher-steps must be >= 1, got 0"),
+        (["--student-steps", "-5"], "--student-steps must be >= 1, got -5"),
+        (["--expert-from", "EMPTY"], "lacks what the seeds need"),
+    ],
+)
+def test_the_tennis_study_refuses_bad_settings_before_training(args, message, tmp_path):
+    args = [str(tmp_path / "empty") if a == "EMPTY" else a for a in args]
+    command = [sys.executable, "-m", "benchmarks.coachgan_transfer", "--out", str(tmp_path)]
+    done = subprocess.run([*command, *args], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 2 and message in done.stderr
+    if "--expert-from" in args:
+        # Names every file the seed needs from the earlier run
+        assert "seed0/expert_ppo.zip" in done.stderr and "runs/seed0.json" in done.stderr
