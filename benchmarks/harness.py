@@ -60,17 +60,26 @@ class StageClock:
 
 def print_stage_times(stage_seconds: Sequence[Mapping[str, float]], total: float) -> None:
     """Where a study's wall-clock time went: each stage's seconds summed over the seeds (one
-    :attr:`StageClock.seconds` per seed) and its share of ``total`` seconds."""
+    :attr:`StageClock.seconds` per seed) and its share of ``total`` seconds, the rest as
+    "other". Seeds run side by side (or kept from an earlier run) spend more seconds in their
+    stages than ``total``: the shares are then of the stages' sum, and there is no rest."""
     stages: dict[str, float] = {}
     for seconds in stage_seconds:
         for stage, value in seconds.items():
             stages[stage] = stages.get(stage, 0.0) + value
-    stages["other (start-up, worker process, files)"] = total - sum(stages.values())
-    print(f"\nWhere the {total:.0f} s went:")
+    spent = sum(stages.values())
+    if spent <= total:
+        stages["other (start-up, worker process, files)"] = total - spent
+        print(f"\nWhere the {total:.0f} s went:")
+    else:
+        print(
+            f"\nWhere the time went: {spent:.0f} s in the stages, summed over the seeds, in "
+            f"{total:.0f} s (they ran side by side, or were kept from an earlier run):"
+        )
     width = max(len(stage) for stage in stages)
     print_table(
         [("stage", f"<{width}"), ("s", ">7.1f"), ("share", ">7.1%")],
-        [(stage, value, value / total) for stage, value in stages.items()],
+        [(stage, value, value / max(total, spent)) for stage, value in stages.items()],
     )
 
 

@@ -218,6 +218,16 @@ def test_the_stage_clock_sums_a_stage_that_runs_twice_and_prints_the_rest(capsys
         2.0 - 1.0 - sum(clock.seconds.values()), abs=0.05
     )
 
+    # Seeds side by side: more seconds in the stages than on the clock, shares of their sum
+    print_stage_times([{"fit": 3.0, "score": 1.0}, {"fit": 3.0, "score": 1.0}], total=5.0)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("Where the time went: 8 s in the stages") and "in 5 s" in lines[1]
+    rows = [line.split() for line in lines[3:]]
+    assert [(r[0], float(r[1]), r[2]) for r in rows] == [
+        ("fit", 6.0, "75.0%"),
+        ("score", 2.0, "25.0%"),
+    ]
+
 
 def test_arm_cost_compares_a_student_with_ppo_from_scratch(tmp_path):
     """Tiny budgets: the table's cost is the student's first training second at or above PPO's
