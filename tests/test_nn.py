@@ -59,7 +59,11 @@ def test_critic_step_in_closed_form_updates_as_autograds_does(conditional):
     torch.manual_seed(1)
     net = mlp(7 if conditional else 2, 1, [32, 32])
     twin = Wrapped(copy.deepcopy(net))
-    optimizers = [torch.optim.Adam(m.parameters(), lr=1e-2) for m in (net, twin)]
+    # SGD: Adam divides by the root of each gradient's running square, so a gradient near 0
+    # would turn rounding into steps of up to its learning rate (one weight in 1024 moved by
+    # 1.7e-5 more one way than the other on an AVX2 CPU)
+    optimizers = [torch.optim.SGD(m.parameters(), lr=0.1) for m in (net, twin)]
+    start = copy.deepcopy(net)
     for _ in range(5):
         real, fake, eps = torch.randn(128, 2), torch.randn(128, 2) + 1.0, torch.rand(128, 1)
         condition = torch.randn(128, 5) if conditional else None
@@ -72,3 +76,6 @@ def test_critic_step_in_closed_form_updates_as_autograds_does(conditional):
         assert results[0][2] > 0  # a penalty that could be wrong
     for p, q in zip(net.parameters(), twin.parameters(), strict=True):
         torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-5)
+    pairs = zip(net.parameters(), start.parameters(), strict=True)
+    moved = [(p - p0).abs().max() for p, p0 in pairs]
+    assert max(moved) > 1e-2  # far more than the tolerance: the steps were compared
