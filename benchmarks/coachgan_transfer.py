@@ -25,7 +25,7 @@ them, so everything after them is what that run would compute with the new setti
 teacher or student setting is tried on many seeds without training their experts again.
 Usage::
 
-    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, ~3 min
+    python -m benchmarks.coachgan_transfer --out runs/transfer            # small, 3-6 min
     python -m benchmarks.coachgan_transfer --out runs/study --preset full  # 3 seeds, ~50 min
     python -m benchmarks.coachgan_transfer --out runs/steps500 --expert-from runs/transfer \
         --teacher-steps 500
