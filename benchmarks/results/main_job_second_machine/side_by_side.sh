@@ -1,4 +1,6 @@
 #!/bin/bash
+# The two pairs of RESULTS.md: pair 1 ran with "for v in old new" (outputs /tmp/sbs_*), pair 2 as
+# below. /tmp/old is a fresh clone at dfcd794, /tmp/new one at 4966f2b.
 export OMP_NUM_THREADS=1
 PY=/work/main/.venv/bin/python
 for v in new old; do
