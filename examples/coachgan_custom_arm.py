@@ -4,7 +4,7 @@ The env below is written from scratch (not one of the registered ones): a planar
 its tool tip on a target, one pose per episode. It follows the arm-env protocol of
 :mod:`coachgan_sb3.coachgan.protocol`, so the transfer API works on it unchanged: record the
 expert's ISV (where its tool tip ended), fit a teacher, teach the student through its own
-forward kinematics (it never steps its env), score it. About 2 minutes on 2 CPU cores::
+forward kinematics (it never steps its env), score it. About 2-3 minutes on 2 CPU cores::
 
     python examples/coachgan_custom_arm.py
 """
