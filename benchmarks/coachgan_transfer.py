@@ -100,9 +100,6 @@ HELD_OUT_SEED = 12_345
 REBOUND_TEACHER_SEED_OFFSET = 50
 #: The rebound predictor's members are seeded this far apart.
 REBOUND_MEMBER_SEED_STRIDE = 1000
-#: What ``--expert-from`` reads of an earlier run, per seed: the expert, its observation
-#: statistics and its ISV dataset (in ``seed{K}/``), and the run's record (its seconds).
-SAVED_EXPERT_FILES = ("expert_ppo.zip", "expert_vecnormalize.pkl", "isv_dataset.npz")
 
 
 @dataclass(frozen=True)
@@ -261,23 +258,28 @@ def rebound_transfer(data: ISVDataset, seed: int, preset: Preset, artifacts: Pat
     return {"predictor_report": report, "seconds": seconds}
 
 
+def expert_files(folder: Path) -> tuple[Path, Path, Path]:
+    """Where a seed's folder keeps its expert, the expert's observation statistics and its ISV
+    dataset (written by :func:`run_seed`, read by ``--expert-from``)."""
+    return folder / "expert_ppo.zip", folder / "expert_vecnormalize.pkl", folder / "isv_dataset.npz"
+
+
 def missing_saved_expert(run: Path, seed: int) -> list[Path]:
-    """The files ``--expert-from run`` needs for ``seed`` that ``run`` lacks."""
-    needed = [run / f"seed{seed}" / name for name in SAVED_EXPERT_FILES]
-    return [path for path in [*needed, run / "runs" / f"seed{seed}.json"] if not path.is_file()]
+    """The files ``--expert-from run`` needs for ``seed`` that ``run`` lacks: the seed's
+    :func:`expert_files` and its run's record."""
+    needed = [*expert_files(run / f"seed{seed}"), run / "runs" / f"seed{seed}.json"]
+    return [path for path in needed if not path.is_file()]
 
 
 def load_saved_expert(run: Path, seed: int) -> tuple[PPO, ISVDataset, dict]:
     """Seed ``seed``'s expert (its observation statistics frozen), ISV dataset and its run's
     record (``seconds`` and ``extra``) from ``run``, the ``--out`` folder of an earlier run."""
-    folder = run / f"seed{seed}"
-    venv = VecNormalize.load(
-        str(folder / "expert_vecnormalize.pkl"), make_tennis_vec_env(1, seed, EXPERT_JOINTS)
-    )
+    model, statistics, dataset = expert_files(run / f"seed{seed}")
+    venv = VecNormalize.load(str(statistics), make_tennis_vec_env(1, seed, EXPERT_JOINTS))
     venv.training = False
-    expert = PPO.load(folder / "expert_ppo.zip", env=venv)
+    expert = PPO.load(model, env=venv)
     record = json.loads((run / "runs" / f"seed{seed}.json").read_text())["result"]
-    return expert, ISVDataset.load(folder / "isv_dataset.npz"), record
+    return expert, ISVDataset.load(dataset), record
 
 
 def run_seed(
@@ -361,9 +363,10 @@ def _run_seed(
     with clock("ISV dataset"):
         data = dataset.intercepted_only()
         extra["isv_rows"] = {"episodes": len(dataset), "intercepted": len(data)}
-        expert.save(artifacts / "expert_ppo.zip")
-        expert.get_env().save(str(artifacts / "expert_vecnormalize.pkl"))
-        dataset.save(artifacts / "isv_dataset.npz")
+        model_path, statistics_path, dataset_path = expert_files(artifacts)
+        expert.save(model_path)
+        expert.get_env().save(str(statistics_path))
+        dataset.save(dataset_path)
 
     # The rebound side (predictor, teacher, student) needs only the contacts, so it runs on
     # the second core while this one teaches and trains the kinematic students.
