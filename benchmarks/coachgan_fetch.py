@@ -76,13 +76,13 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import coachgan_envs  # noqa: F401  (registers ArmReach3D-v0)
 from benchmarks.callbacks import TimeBudget
+from benchmarks.coachgan_reacher import Preset, summarize
 from benchmarks.figures import mean_bars, pyplot, save_figure
 from benchmarks.harness import (
     StageClock,
     add_out,
     add_preset,
     add_seed_count,
-    aggregate,
     print_stage_times,
     print_table,
     stats,
@@ -129,18 +129,6 @@ ISV_SEED = 1_000_000
 PLAY_ENVS = 25
 #: Held-out goals drawn in the figure, per arm.
 FIGURE_GOALS = 120
-
-
-@dataclass(frozen=True)
-class Preset:
-    expert_steps: int
-    isv_episodes: int
-    teacher_steps: int
-    student_steps: int
-    restarts: int
-    screen_steps: int
-    teacher_members: int = 3
-    held_out: int = 500
 
 
 PRESETS = {
@@ -506,17 +494,6 @@ def score_student(
 
 
 # --- summary, figure, table -------------------------------------------------------------------
-
-
-def summarize(per_seed: list[dict]) -> dict[str, dict]:
-    """:func:`~benchmarks.harness.aggregate` of every score, and each model's success as a
-    fraction of the expert's (NaN where the expert never succeeded)."""
-    summary = aggregate(per_seed)
-    expert = summary["expert"]["success"]["mean"]
-    for name, row in summary.items():
-        if name != "expert":
-            row["success_vs_expert"] = row["success"]["mean"] / expert if expert else float("nan")
-    return summary
 
 
 def _label(name: str) -> str:

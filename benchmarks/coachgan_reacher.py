@@ -94,6 +94,8 @@ HELD_OUT_SEED = 12_345
 
 @dataclass(frozen=True)
 class Preset:
+    """A preset's sizes, of this study and of the Fetch study (:mod:`benchmarks.coachgan_fetch`)."""
+
     expert_steps: int
     isv_episodes: int
     teacher_steps: int
@@ -222,13 +224,13 @@ def arm_line(arm, student, goal: np.ndarray, seed: int) -> list[list[float]]:
 
 
 def summarize(per_seed: list[dict]) -> dict[str, dict]:
-    """:func:`~benchmarks.harness.aggregate` of every score, and each student's success as a
-    fraction of the expert's."""
+    """:func:`~benchmarks.harness.aggregate` of every score, and each model's success as a
+    fraction of the expert's (NaN where the expert never succeeded)."""
     summary = aggregate(per_seed)
     expert = summary["expert"]["success"]["mean"]
     for name, row in summary.items():
         if name != "expert":
-            row["success_vs_expert"] = row["success"]["mean"] / expert
+            row["success_vs_expert"] = row["success"]["mean"] / expert if expert else float("nan")
     return summary
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from helpers import ROOT, held_contacts, run_benchmark
 
-from benchmarks.coachgan_reacher import STUDENT_ARMS
+from benchmarks.coachgan_reacher import STUDENT_ARMS, summarize
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches, train_student
 from benchmarks.harness import StageClock, print_stage_times
 from coachgan_envs import ArmSpec, LaunchRanges, Tennis2DEnv
@@ -227,6 +227,19 @@ def test_the_stage_clock_sums_a_stage_that_runs_twice_and_prints_the_rest(capsys
         ("fit", 6.0, "75.0%"),
         ("score", 2.0, "25.0%"),
     ]
+
+
+def test_the_reach_studies_give_success_as_a_fraction_of_the_experts():
+    def seed(expert: float, student: float) -> dict:
+        results = {"expert": {"success": expert}, "student_arm": {"success": student}}
+        return {"results": results, "seconds": {"student_arm": 2.0}}
+
+    summary = summarize([seed(0.8, 0.6), seed(0.4, 0.6)])
+    assert summary["student_arm"]["success_vs_expert"] == pytest.approx(0.6 / 0.6)
+    assert summary["student_arm"]["train_seconds"]["mean"] == 2.0
+    assert "success_vs_expert" not in summary["expert"]
+    # An expert that never succeeded: no ratio to give (not a ZeroDivisionError)
+    assert math.isnan(summarize([seed(0.0, 0.5)])["student_arm"]["success_vs_expert"])
 
 
 def test_arm_cost_compares_a_student_with_ppo_from_scratch(tmp_path):
