@@ -32,14 +32,21 @@ Writes ``OUT/results.json`` and ``OUT/coachgan_reacher.png``, and per seed the e
 dataset and the teacher (``OUT/seed<k>/isv_dataset.npz``, ``teacher.pt``), which
 ``python -m benchmarks.coachgan_reacher_diagnostics`` reads. Several seeds run side by side as
 the runs of a sweep (:mod:`benchmarks.sweep`: Ray tasks, or ``--serial``), each kept in
-``OUT/runs/`` as it finishes. Usage::
+``OUT/runs/`` as it finishes. ``--expert-from RUN`` takes each seed's expert scores and ISV
+dataset from an earlier run's ``--out`` folder instead of training and playing the expert (the
+same seed and preset gave them, so everything after them is what that run would compute with
+the new settings): a teacher or student setting is tried on many seeds without training their
+experts again. Usage::
 
     python -m benchmarks.coachgan_reacher --out runs/reacher             # ~8 min a seed
     python -m benchmarks.coachgan_reacher --out runs/reacher --seeds 2
+    python -m benchmarks.coachgan_reacher --out runs/steps500 --expert-from runs/reacher \
+        --teacher-steps 500
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -50,10 +57,14 @@ import torch
 import coachgan_envs  # noqa: F401  (registers the reachers)
 from benchmarks.figures import mean_bars, pyplot, save_figure
 from benchmarks.harness import (
+    TEACHER_STUDENT_OVERRIDES,
+    add_expert_from,
     add_out,
     add_preset,
+    add_preset_overrides,
     add_seed_count,
     aggregate,
+    preset_overrides,
     print_model_table,
     stats,
     study_parser,
@@ -62,6 +73,7 @@ from benchmarks.harness import (
     write_json,
 )
 from benchmarks.sweep import Run, SweepOptions, add_sweep_options, run_grid
+from coachgan_envs.datasets import GoalISVDataset
 from coachgan_sb3 import AnalyticFK
 from coachgan_sb3.coachgan.experts import NormalizedPolicy
 from coachgan_sb3.coachgan.reacher.evaluation import (
@@ -128,9 +140,31 @@ PRESETS = {
 }
 
 
-def run_seed(seed: int, preset: dict, isv: str, out: str) -> dict:
+#: What an earlier run's expert must share with this run's for ``--expert-from`` to take it.
+EXPERT_FIELDS = ("expert_steps", "isv_episodes", "held_out")
+
+
+def saved_expert_problems(run: Path, seed: int, preset: Preset) -> list[str]:
+    """Why ``--expert-from run`` cannot give ``seed``'s expert to a run of ``preset``: the files
+    ``run`` lacks (the seed's ISV dataset and its run's record), or the preset fields of
+    :data:`EXPERT_FIELDS` in which its run differs."""
+    needed = [run / f"seed{seed}" / "isv_dataset.npz", run / "runs" / f"seed{seed}.json"]
+    missing = [str(path) for path in needed if not path.is_file()]
+    if missing:
+        return missing
+    theirs = json.loads(needed[1].read_text())["kwargs"]["preset"]
+    return [
+        f"seed{seed}'s {field} is {theirs[field]}, this run's {getattr(preset, field)}"
+        for field in EXPERT_FIELDS
+        if theirs[field] != getattr(preset, field)
+    ]
+
+
+def run_seed(seed: int, preset: dict, isv: str, out: str, expert_from: str | None = None) -> dict:
     """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
-    results, seconds and extras, and under ``"figure"`` what :func:`make_figure` draws of it."""
+    results, seconds and extras, and under ``"figure"`` what :func:`make_figure` draws of it.
+    With ``expert_from`` (the folder of an earlier run) the expert's scores, ISV dataset and
+    their seconds are that run's."""
     preset = Preset(**preset)
     torch.manual_seed(seed)
 
@@ -141,25 +175,36 @@ def run_seed(seed: int, preset: dict, isv: str, out: str) -> dict:
     radius = expert_env.unwrapped.target_radius
     held = disc_goals(np.random.default_rng(HELD_OUT_SEED), preset.held_out, radius)
     results, seconds, extra = {}, {}, {}
-
-    log(f"[seed {seed}] expert: SAC + HER, {preset.expert_steps} steps")
-    model, seconds["expert"] = timed(
-        train_expert, preset.expert_steps, seed=seed, n_links=EXPERT_LINKS
-    )
-    expert = NormalizedPolicy(model)
-    played = reach_with_policy(expert, expert_env, held, seed=HELD_OUT_SEED)
-    results["expert"] = {
-        "success": float(played.goal_reached.mean()),
-        "final_success": float(played.final_success.mean()),
-        "median_final_error_m": float(np.median(played.final_distance)),
-    }
+    if expert_from is None:
+        log(f"[seed {seed}] expert: SAC + HER, {preset.expert_steps} steps")
+        model, seconds["expert"] = timed(
+            train_expert, preset.expert_steps, seed=seed, n_links=EXPERT_LINKS
+        )
+        expert = NormalizedPolicy(model)
+        played = reach_with_policy(expert, expert_env, held, seed=HELD_OUT_SEED)
+        results["expert"] = {
+            "success": float(played.goal_reached.mean()),
+            "final_success": float(played.final_success.mean()),
+            "median_final_error_m": float(np.median(played.final_distance)),
+        }
+        expert_fingertips = played.final_fingertip.tolist()
+        log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} expert episodes on random goals")
+        goals = disc_goals(np.random.default_rng(seed + 1), preset.isv_episodes, radius)
+        dataset, seconds["isv_dataset"] = timed(
+            reach_with_policy, expert, expert_env, goals, seed=seed + 1
+        )
+    else:
+        log(f"[seed {seed}] expert and ISV dataset: loaded from {expert_from}")
+        saved = Path(expert_from)
+        record = json.loads((saved / "runs" / f"seed{seed}.json").read_text())["result"]
+        results["expert"] = record["results"]["expert"]
+        for key in ("expert", "isv_dataset"):
+            seconds[key] = record["seconds"][key]
+        expert_fingertips = record["figure"]["expert_fingertips"]
+        dataset = GoalISVDataset.load(saved / f"seed{seed}" / "isv_dataset.npz")
+        extra["expert_from"] = expert_from
     log(f"  expert: {results['expert']}")
 
-    log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} expert episodes on random goals")
-    goals = disc_goals(np.random.default_rng(seed + 1), preset.isv_episodes, radius)
-    dataset, seconds["isv_dataset"] = timed(
-        reach_with_policy, expert, expert_env, goals, seed=seed + 1
-    )
     conditions, fingertips = goal_isv(dataset, isv)
     extra["isv"] = {**dataset.summary(), "teacher_pairs": len(conditions)}
     if len(conditions) < 2:
@@ -180,7 +225,7 @@ def run_seed(seed: int, preset: dict, isv: str, out: str) -> dict:
 
     figure = {
         "held": held.tolist(),
-        "expert_fingertips": played.final_fingertip.tolist(),
+        "expert_fingertips": expert_fingertips,
         "students": {},
     }
     for arm_name, lengths in STUDENT_ARMS.items():
@@ -297,26 +342,40 @@ def main() -> None:
     add_seed_count(parser, default=1, help="how many seeds")
     add_preset(parser, PRESETS, default="default")
     parser.add_argument("--isv", choices=("final", "first"), default="final")
-    parser.add_argument(
-        "--teacher-members", type=int, help="override the preset's number of teacher starts"
-    )
+    add_preset_overrides(parser, TEACHER_STUDENT_OVERRIDES)
+    add_expert_from(parser, "the expert's scores and ISV dataset (same preset)")
     add_sweep_options(parser)
     args = parser.parse_args()
+    overrides = preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
     torch.set_num_threads(1)
-    preset = PRESETS[args.preset]
-    if args.teacher_members is not None:
-        if args.teacher_members < 1:
-            parser.error(f"--teacher-members must be >= 1, got {args.teacher_members}")
-        preset = replace(preset, teacher_members=args.teacher_members)
+    preset = replace(PRESETS[args.preset], **overrides)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    expert_from = None
+    if args.expert_from is not None:
+        problems = [
+            p for seed in seeds for p in saved_expert_problems(args.expert_from, seed, preset)
+        ]
+        if problems:
+            parser.error(
+                f"--expert-from {args.expert_from} lacks what the seeds need: "
+                + ", ".join(problems)
+            )
+        expert_from = str(args.expert_from.resolve())
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [
         Run(
             f"seed{seed}",
             run_seed,
-            dict(seed=seed, preset=asdict(preset), isv=args.isv, out=str(args.out)),
+            dict(
+                seed=seed,
+                preset=asdict(preset),
+                isv=args.isv,
+                out=str(args.out),
+                expert_from=expert_from,
+            ),
         )
-        for seed in range(args.first_seed, args.first_seed + args.seeds)
+        for seed in seeds
     ]
     finished = list(run_grid(runs, args.out, SweepOptions.from_args(args)).values())
     figure = finished[0]["figure"]

@@ -49,11 +49,15 @@ import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from benchmarks.callbacks import TimeBudget
 from benchmarks.figures import mean_bars, pyplot, save_figure
 from benchmarks.harness import (
+    TEACHER_STUDENT_OVERRIDES,
     StageClock,
+    add_expert_from,
     add_out,
     add_preset,
+    add_preset_overrides,
     add_seed_count,
     aggregate,
+    preset_overrides,
     print_model_table,
     print_stage_times,
     study_parser,
@@ -602,27 +606,11 @@ def main() -> None:
         "--baselines", action="store_true", help="also run the baselines (the full preset does)"
     )
     parser.add_argument("--no-progress", action="store_true")
-    overrides = {
-        "teacher_members": "number of teacher starts",
-        "teacher_steps": "steps of each teacher start",
-        "student_steps": "steps of each trained student",
-    }
-    for field, what in overrides.items():
-        flag = "--" + field.replace("_", "-")
-        parser.add_argument(flag, type=int, help=f"override the preset's {what}")
-    parser.add_argument(
-        "--expert-from",
-        type=Path,
-        metavar="RUN",
-        help="take each seed's expert and ISV dataset from RUN, the --out folder of an earlier "
-        "run of this study, instead of training them",
-    )
+    add_preset_overrides(parser, TEACHER_STUDENT_OVERRIDES)
+    add_expert_from(parser, "the expert and ISV dataset")
     add_sweep_options(parser)
     args = parser.parse_args()
-    for field in overrides:
-        value = getattr(args, field)
-        if value is not None and value < 1:
-            parser.error(f"--{field.replace('_', '-')} must be >= 1, got {value}")
+    overrides = preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
     start = time.perf_counter()
     torch.set_num_threads(1)  # small networks: one thread is fastest on a 2-core machine
 
@@ -631,7 +619,7 @@ def main() -> None:
         preset,
         seeds=preset.seeds if args.seeds is None else args.seeds,
         baselines=preset.baselines or args.baselines,
-        **{f: getattr(args, f) for f in overrides if getattr(args, f) is not None},
+        **overrides,
     )
     seeds = range(args.first_seed, args.first_seed + preset.seeds)
     expert_from = None

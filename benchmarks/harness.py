@@ -244,6 +244,45 @@ def add_preset(parser: argparse.ArgumentParser, presets: Mapping[str, Any], defa
     parser.add_argument("--preset", choices=sorted(presets), default=default)
 
 
+#: The preset fields that the CoachGAN studies' command lines override, and what each one is.
+TEACHER_STUDENT_OVERRIDES = {
+    "teacher_members": "number of teacher starts",
+    "teacher_steps": "steps of each teacher start",
+    "student_steps": "steps of each trained student",
+}
+
+
+def add_preset_overrides(parser: argparse.ArgumentParser, fields: Mapping[str, str]) -> None:
+    """``--FIELD N`` (its dashes for the underscores) for each preset field of ``fields``
+    (``{field: what it is}``), read back by :func:`preset_overrides`."""
+    for field, what in fields.items():
+        flag = "--" + field.replace("_", "-")
+        parser.add_argument(flag, type=int, help=f"override the preset's {what}")
+
+
+def preset_overrides(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, fields: Mapping[str, str]
+) -> dict[str, int]:
+    """The fields of ``fields`` given on the command line, for ``dataclasses.replace``; a value
+    below 1 is a usage error naming its flag."""
+    given = {field: getattr(args, field) for field in fields if getattr(args, field) is not None}
+    for field, value in given.items():
+        if value < 1:
+            parser.error(f"--{field.replace('_', '-')} must be >= 1, got {value}")
+    return given
+
+
+def add_expert_from(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--expert-from RUN``: take ``what`` of each seed from RUN, an earlier run's ``--out``."""
+    parser.add_argument(
+        "--expert-from",
+        type=Path,
+        metavar="RUN",
+        help=f"take {what} of each seed from RUN, the --out folder of an earlier run of this "
+        "study, instead of training the expert",
+    )
+
+
 def add_kwargs_option(parser: argparse.ArgumentParser, flag: str, help: str) -> None:
     """``flag`` taking a JSON object of keyword arguments (default ``{}``)."""
     parser.add_argument(flag, type=json.loads, default={}, help=help)

@@ -1,14 +1,17 @@
 """The study scripts run end to end on tiny settings and write what they promise."""
 
+import json
 import math
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 from helpers import ROOT, held_contacts, run_benchmark
 
+from benchmarks.coachgan_reacher import PRESETS as REACHER_PRESETS
 from benchmarks.coachgan_reacher import STUDENT_ARMS, summarize
 from benchmarks.coachgan_transfer import _expert_contact, _shown_launches, train_student
 from benchmarks.harness import StageClock, print_stage_times
@@ -90,6 +93,17 @@ def test_coachgan_reacher_smoke(tmp_path):
     teacher = load_teacher(tmp_path / "seed0" / "teacher.pt")  # the smoke preset's 2 starts
     assert isinstance(teacher, TeacherEnsemble) and len(teacher.members) == 2 and teacher.fitted
     assert (tmp_path / "coachgan_reacher.png").stat().st_size > 10_000
+
+    # The same seed from the run's saved expert scores and ISV dataset: everything after them
+    again = run_benchmark(
+        "coachgan_reacher", tmp_path / "again", "--preset", "smoke", "--isv", "first",
+        "--expert-from", str(tmp_path),
+    )  # fmt: skip
+    first, second = results["per_seed"][0], again["per_seed"][0]
+    assert second["results"] == first["results"]
+    for key in ("expert", "isv_dataset"):
+        assert second["seconds"][key] == first["seconds"][key]
+    assert second["extra"]["expert_from"] == str(tmp_path.resolve())
 
 
 def test_tennis_containment_counts_no_ball_outside(tmp_path):
@@ -362,6 +376,7 @@ def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_pa
     assert done.returncode == 2 and "--teacher-members must be >= 1, got 0" in done.stderr
 
 
+@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher"])
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -370,11 +385,33 @@ def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_pa
         (["--expert-from", "EMPTY"], "lacks what the seeds need"),
     ],
 )
-def test_the_tennis_study_refuses_bad_settings_before_training(args, message, tmp_path):
+def test_the_studies_refuse_bad_settings_before_training(study, args, message, tmp_path):
     args = [str(tmp_path / "empty") if a == "EMPTY" else a for a in args]
-    command = [sys.executable, "-m", "benchmarks.coachgan_transfer", "--out", str(tmp_path)]
+    command = [sys.executable, "-m", f"benchmarks.{study}", "--out", str(tmp_path)]
     done = subprocess.run([*command, *args], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 2 and message in done.stderr
     if "--expert-from" in args:
         # Names every file the seed needs from the earlier run
-        assert "seed0/expert_ppo.zip" in done.stderr and "runs/seed0.json" in done.stderr
+        saved = "expert_ppo.zip" if study == "coachgan_transfer" else "isv_dataset.npz"
+        assert f"seed0/{saved}" in done.stderr and "runs/seed0.json" in done.stderr
+
+
+def test_the_reacher_study_refuses_an_expert_of_another_preset(tmp_path):
+    # An earlier run whose expert trained for other steps: its expert is not this run's
+    earlier = tmp_path / "earlier"
+    (earlier / "seed0").mkdir(parents=True)
+    (earlier / "runs").mkdir()
+    (earlier / "seed0" / "isv_dataset.npz").write_bytes(b"")  # not read: refused before
+    preset = {**asdict(REACHER_PRESETS["default"]), "expert_steps": 1500}
+    (earlier / "runs" / "seed0.json").write_text(json.dumps({"kwargs": {"preset": preset}}))
+    command = [sys.executable, "-m", "benchmarks.coachgan_reacher", "--out", str(tmp_path / "new")]
+    done = subprocess.run(
+        [*command, "--expert-from", str(earlier)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert done.returncode == 2
+    assert "seed0's expert_steps is 1500, this run's 20000" in done.stderr
+    assert not (tmp_path / "new").exists()
