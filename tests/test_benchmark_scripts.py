@@ -248,8 +248,8 @@ def test_the_reach_studies_give_success_as_a_fraction_of_the_experts():
         results = {"expert": {"success": expert}, "student_arm": {"success": student}}
         return {"results": results, "seconds": {"student_arm": 2.0}}
 
-    summary = summarize([seed(0.8, 0.6), seed(0.4, 0.6)])
-    assert summary["student_arm"]["success_vs_expert"] == pytest.approx(0.6 / 0.6)
+    summary = summarize([seed(0.8, 0.5), seed(0.4, 0.4)])  # means 0.6 and 0.45
+    assert summary["student_arm"]["success_vs_expert"] == pytest.approx(0.45 / 0.6)
     assert summary["student_arm"]["train_seconds"]["mean"] == 2.0
     assert "success_vs_expert" not in summary["expert"]
     # An expert that never succeeded: no ratio to give (not a ZeroDivisionError)
@@ -413,5 +413,6 @@ def test_the_reacher_study_refuses_an_expert_of_another_preset(tmp_path):
         timeout=120,
     )
     assert done.returncode == 2
-    assert "seed0's expert_steps is 1500, this run's 20000" in done.stderr
+    steps = REACHER_PRESETS["default"].expert_steps
+    assert f"seed0's expert_steps is 1500, this run's {steps}" in done.stderr
     assert not (tmp_path / "new").exists()
