@@ -64,6 +64,7 @@ from benchmarks.harness import (
     add_preset_overrides,
     add_seed_count,
     aggregate,
+    checked_expert_from,
     preset_overrides,
     print_model_table,
     stats,
@@ -144,11 +145,17 @@ PRESETS = {
 EXPERT_FIELDS = ("expert_steps", "isv_episodes", "held_out")
 
 
+def saved_expert_files(run: Path, seed: int) -> tuple[Path, Path]:
+    """Where ``run`` (an earlier run's ``--out``) keeps ``seed``'s ISV dataset and its run's
+    record, which ``--expert-from`` reads."""
+    return run / f"seed{seed}" / "isv_dataset.npz", run / "runs" / f"seed{seed}.json"
+
+
 def saved_expert_problems(run: Path, seed: int, preset: Preset) -> list[str]:
     """Why ``--expert-from run`` cannot give ``seed``'s expert to a run of ``preset``: the files
-    ``run`` lacks (the seed's ISV dataset and its run's record), or the preset fields of
+    of :func:`saved_expert_files` that ``run`` lacks, or the preset fields of
     :data:`EXPERT_FIELDS` in which its run differs."""
-    needed = [run / f"seed{seed}" / "isv_dataset.npz", run / "runs" / f"seed{seed}.json"]
+    needed = saved_expert_files(run, seed)
     missing = [str(path) for path in needed if not path.is_file()]
     if missing:
         return missing
@@ -195,13 +202,13 @@ def run_seed(seed: int, preset: dict, isv: str, out: str, expert_from: str | Non
         )
     else:
         log(f"[seed {seed}] expert and ISV dataset: loaded from {expert_from}")
-        saved = Path(expert_from)
-        record = json.loads((saved / "runs" / f"seed{seed}.json").read_text())["result"]
+        dataset_path, record_path = saved_expert_files(Path(expert_from), seed)
+        record = json.loads(record_path.read_text())["result"]
         results["expert"] = record["results"]["expert"]
         for key in ("expert", "isv_dataset"):
             seconds[key] = record["seconds"][key]
         expert_fingertips = record["figure"]["expert_fingertips"]
-        dataset = GoalISVDataset.load(saved / f"seed{seed}" / "isv_dataset.npz")
+        dataset = GoalISVDataset.load(dataset_path)
         extra["expert_from"] = expert_from
     log(f"  expert: {results['expert']}")
 
@@ -350,17 +357,12 @@ def main() -> None:
     torch.set_num_threads(1)
     preset = replace(PRESETS[args.preset], **overrides)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    expert_from = None
-    if args.expert_from is not None:
-        problems = [
-            p for seed in seeds for p in saved_expert_problems(args.expert_from, seed, preset)
-        ]
-        if problems:
-            parser.error(
-                f"--expert-from {args.expert_from} lacks what the seeds need: "
-                + ", ".join(problems)
-            )
-        expert_from = str(args.expert_from.resolve())
+    expert_from = checked_expert_from(
+        parser,
+        args.expert_from,
+        seeds,
+        lambda run, seed: saved_expert_problems(run, seed, preset),
+    )
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [

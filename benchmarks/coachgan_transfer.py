@@ -57,6 +57,7 @@ from benchmarks.harness import (
     add_preset_overrides,
     add_seed_count,
     aggregate,
+    checked_expert_from,
     preset_overrides,
     print_model_table,
     print_stage_times,
@@ -622,15 +623,7 @@ def main() -> None:
         **overrides,
     )
     seeds = range(args.first_seed, args.first_seed + preset.seeds)
-    expert_from = None
-    if args.expert_from is not None:
-        missing = [p for seed in seeds for p in missing_saved_expert(args.expert_from, seed)]
-        if missing:
-            parser.error(
-                f"--expert-from {args.expert_from} lacks what the seeds need: "
-                + ", ".join(map(str, missing))
-            )
-        expert_from = str(args.expert_from.resolve())
+    expert_from = checked_expert_from(parser, args.expert_from, seeds, missing_saved_expert)
     args.out.mkdir(parents=True, exist_ok=True)
     runs = [
         Run(

@@ -283,6 +283,25 @@ def add_expert_from(parser: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def checked_expert_from(
+    parser: argparse.ArgumentParser,
+    run: Path | None,
+    seeds: Iterable[int],
+    problems: Callable[[Path, int], Sequence[Any]],
+) -> str | None:
+    """``--expert-from``'s folder ``run`` made absolute, or ``None`` where it was not given; a
+    usage error listing, for every seed, what ``problems(run, seed)`` finds wrong (missing
+    files, settings that differ) before anything trains."""
+    if run is None:
+        return None
+    found = [problem for seed in seeds for problem in problems(run, seed)]
+    if found:
+        parser.error(
+            f"--expert-from {run} lacks what the seeds need: " + ", ".join(map(str, found))
+        )
+    return str(run.resolve())
+
+
 def add_kwargs_option(parser: argparse.ArgumentParser, flag: str, help: str) -> None:
     """``flag`` taking a JSON object of keyword arguments (default ``{}``)."""
     parser.add_argument(flag, type=json.loads, default={}, help=help)
