@@ -47,8 +47,8 @@ from benchmarks.coachgan_reacher import STUDENT_ARMS
 from benchmarks.harness import add_out, args_record, print_table, study_parser, write_json
 from coachgan_sb3.coachgan import AnalyticFK, CoachGANStudent
 from coachgan_sb3.coachgan.reacher.evaluation import disc_goals, score_student
-from coachgan_sb3.coachgan.student import SATURATION_BOUND
 from coachgan_sb3.coachgan.teacher import Teacher, TeacherEnsemble, load_teacher
+from coachgan_sb3.nn import SATURATION_BOUND
 
 #: The study's held-out goals and student training (benchmarks.coachgan_reacher's defaults).
 HELD_OUT_SEED, HELD_OUT, STUDENT_STEPS = 12_345, 500, 4000

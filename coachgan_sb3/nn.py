@@ -1,6 +1,6 @@
 """Torch building blocks written once for both algorithms: MLPs, standardisation, fused Adam's
-arguments, the WGAN-GP gradient penalty (in closed form for ReLU MLPs) and critic step, and
-gradient freezing."""
+arguments, the WGAN-GP gradient penalty (in closed form for ReLU MLPs) and critic step, the
+tanh saturation penalty, and gradient freezing."""
 
 from __future__ import annotations
 
@@ -36,6 +36,20 @@ class Standardizer(nn.Module):
 
     def inverse(self, x: torch.Tensor) -> torch.Tensor:
         return x * self.std + self.mean
+
+
+#: Where the saturation penalty starts: ``tanh(2.5) = 0.987``, an output within 1.3% of its
+#: half range from a bound.
+SATURATION_BOUND = 2.5
+
+
+def saturation_penalty(pre_tanh: torch.Tensor) -> torch.Tensor:
+    """The squared excess of pre-``tanh`` outputs (batch, dim) over ``SATURATION_BOUND``, summed
+    over the outputs and averaged over the batch. Past the bound ``tanh``'s gradient is under
+    2.6% of its slope at 0, so a network pushed there by its loss gets almost no gradient back;
+    the penalty's gradient does. Exactly 0, with a zero gradient, inside the bound."""
+    excess = torch.relu(pre_tanh.abs() - SATURATION_BOUND)
+    return (excess**2).sum(dim=-1).mean()
 
 
 def as_float_tensor(array: Any, device: torch.device | str = "cpu") -> torch.Tensor:

@@ -26,10 +26,10 @@ from coachgan_sb3.coachgan import (
     TeacherTrainingCallback,
     fit_teachers,
 )
-from coachgan_sb3.coachgan.student import SATURATION_BOUND
 from coachgan_sb3.coachgan.tennis.evaluation import interception_score, play_held_poses
 from coachgan_sb3.coachgan.tennis.isv_data import held_bat_rebounds
 from coachgan_sb3.mbddpg import ModelBasedDDPG
+from coachgan_sb3.nn import SATURATION_BOUND
 
 
 @pytest.fixture(scope="module")

@@ -158,6 +158,63 @@ def test_actor_step_leaves_the_model_unchanged():
     assert all(p.requires_grad for p in model.policy.parameters())
 
 
+class BestAtTheBoundEnv(gym.Env):
+    """Random observations, reward = the action: the best action is the bound, so the model's
+    gradient pushes the actor's pre-tanh output outwards for as long as it learns."""
+
+    def __init__(self):
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.observation_space.seed(seed)
+        self.steps = 0
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        self.steps += 1
+        return self.observation_space.sample(), float(action[0]), False, self.steps == 50, {}
+
+
+def pre_tanh_on_buffer(model: ModelBasedDDPG) -> torch.Tensor:
+    obs = torch.as_tensor(model.replay_buffer.observations[: model.replay_buffer.size(), 0])
+    with torch.no_grad():
+        return model._actor_pre_tanh(obs)
+
+
+def test_saturation_penalty_holds_the_actor_at_the_knee():
+    """Without the penalty the actor's pre-tanh output grows past tanh's knee, where its
+    gradient vanishes; with it the output stays near the bound (2.5) and the action near the
+    best one; the log says how much of the batch is past it."""
+
+    def trained(weight: float) -> ModelBasedDDPG:
+        model = make_model(BestAtTheBoundEnv(), saturation_penalty=weight)
+        model.learn(500)
+        return model
+
+    free, held = trained(0.0), trained(1.0)
+    assert pre_tanh_on_buffer(free).max() > 4.0
+    assert free.logger.name_to_value["train/actor_saturated"] > 0.5
+    u = pre_tanh_on_buffer(held)
+    assert 2.0 < u.min() and u.max() < 3.0
+
+
+def test_saturation_penalty_is_zero_inside_the_bound():
+    """Where the actor stays inside the bound the penalty changes no weight, bit for bit."""
+
+    def trained(weight: float) -> dict[str, torch.Tensor]:
+        model = make_model(saturation_penalty=weight)
+        with torch.no_grad():
+            model.actor.mu[-2].weight.mul_(0.01)
+        model.learn(150)
+        assert model.logger.name_to_value["train/actor_saturated"] == 0.0
+        return {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+    assert same(trained(0.0), trained(10.0))
+
+
 def test_actor_gradient_flows_through_the_model():
     model = make_model()
     model.learn(120)
@@ -322,6 +379,8 @@ def test_same_seed_same_weights():
         ({"adversarial_weight": -1.0}, "adversarial_weight must be >= 0"),
         ({"adversarial_weight": math.inf}, "adversarial_weight must be finite"),
         ({"gradient_penalty_weight": math.inf}, "gradient_penalty_weight must be finite"),
+        ({"saturation_penalty": -1.0}, "saturation_penalty must be >= 0"),
+        ({"saturation_penalty": math.nan}, "saturation_penalty must be finite"),
         ({"model_warmup_steps": math.inf}, "model_warmup_steps must be an integer >= 0"),
         ({"model_warmup_steps": -1}, "model_warmup_steps must be an integer >= 0"),
         ({"batch_size": 2.5}, "batch_size must be an integer >= 1"),

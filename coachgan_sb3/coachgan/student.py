@@ -24,16 +24,12 @@ from coachgan_sb3.coachgan.isv_maps import AnalyticFK, AnalyticFK3D
 from coachgan_sb3.coachgan.policies import CoachGANPolicy
 from coachgan_sb3.coachgan.protocol import arm_env_description
 from coachgan_sb3.coachgan.teacher import ConditionalWGANGP, TeacherEnsemble
-from coachgan_sb3.nn import as_float_tensor, frozen
+from coachgan_sb3.nn import as_float_tensor, frozen, saturation_penalty
 from coachgan_sb3.serialization import CheckedLoad, build_module, module_spec
 
 SelfCoachGANStudent = TypeVar("SelfCoachGANStudent", bound="CoachGANStudent")
 
 LOSSES = ("normalized", "wgan", "distance")
-
-#: Where ``saturation_penalty`` starts: ``tanh(2.5) = 0.987``, a joint within 1.3% of its
-#: half range from a limit.
-SATURATION_BOUND = 2.5
 
 
 def _differences(ours: dict[str, Any], theirs: dict[str, Any]) -> str:
@@ -109,11 +105,12 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             add to the saturation penalty and the screened restarts of
             :func:`~coachgan_sb3.coachgan.transfer.teach_student` (``benchmarks/RESULTS.md``).
         saturation_penalty: weight (>= 0, finite) of a penalty added to every loss, the squared
-            excess of the generator's pre-``tanh`` outputs over ``SATURATION_BOUND`` (2.5,
-            1.3% of a joint's half range from its limit). Without it a generator can push a
-            joint into ``tanh``'s flat tail, where its gradient vanishes, and keep the arm
-            folded at a limit for every condition that needs it unfolded (the 4-link reacher
-            student of issue 19 held its distal joints at 172 degrees for the far goals).
+            excess of the generator's pre-``tanh`` outputs over 2.5 (1.3% of a joint's half
+            range from its limit; :func:`~coachgan_sb3.nn.saturation_penalty`). Without it a
+            generator can push a joint into ``tanh``'s flat tail, where its gradient vanishes,
+            and keep the arm folded at a limit for every condition that needs it unfolded (the
+            4-link reacher student of issue 19 held its distal joints at 172 degrees for the
+            far goals).
             0 turns it off.
         learning_rate: Adam learning rate, finite and > 0 (or a schedule, whose value at the
             start, progress 1, is checked).
@@ -421,8 +418,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             target = self.teacher.isv(condition, self.teacher.generate(condition, z))
             value = ((isv - target) ** 2).sum(dim=-1).mean()
         if self.saturation_penalty:
-            excess = torch.relu(u.abs() - SATURATION_BOUND)
-            value = value + self.saturation_penalty * (excess**2).sum(dim=-1).mean()
+            value = value + self.saturation_penalty * saturation_penalty(u)
         return value, score
 
     def train(self, gradient_steps: int) -> None:

@@ -35,7 +35,7 @@ from coachgan_sb3.mbddpg.policies import (
     ScoreNetwork,
     ValueCritic,
 )
-from coachgan_sb3.nn import wgan_critic_step
+from coachgan_sb3.nn import SATURATION_BOUND, saturation_penalty, wgan_critic_step
 from coachgan_sb3.serialization import CheckedLoad
 
 if TYPE_CHECKING:
@@ -208,6 +208,17 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             ``replay_buffer_kwargs={"handle_timeout_termination": False}`` these include
             time-limit truncations, which it then learns as terminations (as the critic does).
             With ``demo_reward="replace"`` r's network is trained for this head alone.
+        saturation_penalty: weight (finite, >= 0) of a penalty added to the actor's loss, the
+            squared excess of its pre-``tanh`` outputs over 2.5 (an action within 1.3% of its
+            half range from a bound; :func:`~coachgan_sb3.nn.saturation_penalty`); exactly 0
+            while the actor stays inside. An actor that the model's gradient pushes far into
+            ``tanh``'s flat tail gets almost no gradient back and can stay at the bounds for
+            good: on Hopper-v5 one seed of four never learnt (a return of 38 in 30000 steps),
+            and learnt with the penalty at 1. Off (0) by default because across the benchmark
+            envs it did not pay: at 1 the median steps to the threshold were the same on
+            Pendulum-v1, 5500 against 3500 on InvertedPendulum-v5, and 9500 against 10000 on
+            InvertedDoublePendulum-v5 with one seed of five at 35500 (``benchmarks/RESULTS.md``).
+            ``train/actor_saturated`` logs the share of pre-``tanh`` outputs past 2.5 either way.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
@@ -284,6 +295,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         adversarial_weight: float = 0.0,
         policy_correction: bool = True,
         termination_model: bool = True,
+        saturation_penalty: float = 0.0,
         transition_critic_steps: int = 1,
         gradient_penalty_weight: float = 10.0,
         demonstrations: "np.ndarray | str | os.PathLike[str] | MinariDataset | None" = None,
@@ -341,6 +353,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         check_number("model_learning_rate", model_learning_rate, low=0.0, strict=True)
         check_number("adversarial_weight", adversarial_weight, low=0.0)
         check_number("gradient_penalty_weight", gradient_penalty_weight, low=0.0)
+        check_number("saturation_penalty", saturation_penalty, low=0.0)
         check_number("tau", tau, low=0.0, strict=True, high=1.0)
         check_number("gamma", gamma, low=0.0, high=1.0)
         for name, flag in (
@@ -389,6 +402,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.adversarial_weight = adversarial_weight
         self.policy_correction = policy_correction
         self.termination_model = termination_model
+        self.saturation_penalty = saturation_penalty
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
@@ -492,7 +506,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
                 self._train_demo_discriminator(replay_data, losses)
             # The critic's update leaves the actor as it is: one forward serves both updates
             obs = replay_data.observations
-            actions = self.actor(obs)
+            pre_tanh = self._actor_pre_tanh(obs)
+            actions = torch.tanh(pre_tanh)
             # The model's step from (s, pi(s)), with its graph for the actor's loss; detached, it
             # also prices the policy correction (G, r and L do not change in between)
             own_next_obs, own_rewards, own_continues = self._model_step(obs, actions)
@@ -525,6 +540,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             # backward pass goes to the actor's parameters only (no requires_grad toggling)
             own_values = self.critic(own_next_obs)
             actor_loss = -self._model_value(own_rewards, own_continues, own_values).mean()
+            if self.saturation_penalty:
+                actor_loss = actor_loss + self.saturation_penalty * saturation_penalty(pre_tanh)
             self.actor.optimizer.zero_grad()
             actor_loss.backward(inputs=actor_params)
             self.actor.optimizer.step()
@@ -533,11 +550,17 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             losses["critic_loss"].append(critic_loss.detach())
             losses["actor_loss"].append(actor_loss.detach())
             losses["reward"].append(rewards.mean())
+            losses["actor_saturated"].append((pre_tanh.abs() > SATURATION_BOUND).float().mean())
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/n_model_updates", self._n_model_updates, exclude="tensorboard")
         for key, values in losses.items():
             self.logger.record(f"train/{key}", torch.stack(values).mean().item())
+
+    def _actor_pre_tanh(self, obs: torch.Tensor) -> torch.Tensor:
+        """The actor's outputs before its final tanh (SB3's TD3 ``Actor``: ``mu`` ends in one)."""
+        features = self.actor.extract_features(obs, self.actor.features_extractor)
+        return self.actor.mu[:-1](features)
 
     def _train_model(
         self, replay_data: ReplayBufferSamples, losses: dict[str, list[torch.Tensor]]
