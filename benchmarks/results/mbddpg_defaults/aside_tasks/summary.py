@@ -3,15 +3,18 @@ per (env, algorithm), each seed's first evaluation step at the level named in th
 benchmark's "threshold", "never" if none), best evaluation, the mean of its last three (of 15,
 every 2000 steps), its milliseconds per env step and, for ModelBasedDDPG, G's one-step error.
 
-    python benchmarks/results/mbddpg_defaults/aside_tasks/summary.py
+    python benchmarks/results/mbddpg_defaults/aside_tasks/summary.py [FOLDER]
+
+FOLDER: where the runs' JSON are (default: this script's folder).
 """
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
-here = Path(__file__).parent
+here = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent
 runs = [json.loads(p.read_text()) for p in sorted(here.glob("*_*_*.json"))]
 print(
     "| env | algorithm | steps to the level, per seed | best evaluation, per seed | "
@@ -23,6 +26,8 @@ for env in sorted({r["env"] for r in runs}):
         mine = sorted(
             (r for r in runs if r["env"] == env and r["algo"] == algo), key=lambda r: r["seed"]
         )
+        if not mine:
+            continue
         best = [max(ret for _, ret in r["curve"]) for r in mine]
         last = [np.mean([ret for _, ret in r["curve"][-3:]]) for r in mine]
         reached = [str(r["steps_to_threshold"] or "never") for r in mine]
