@@ -54,14 +54,24 @@ runs of a sweep (:mod:`benchmarks.sweep`: Ray tasks, or ``--serial``), each kept
     python -m benchmarks.coachgan_fetch --out runs/fetch --preset smoke --serial  # ~1 min
     python -m benchmarks.coachgan_fetch --out runs/fetch              # ~14 min a seed
     python -m benchmarks.coachgan_fetch --out runs/fetch --seeds 3
+    # the same experts and ISV datasets, other teacher or student settings
+    python -m benchmarks.coachgan_fetch --out runs/fetch2 --expert-from runs/fetch \
+        --teacher-steps 3000
+
+``--expert-from RUN`` takes each seed's expert scores, ISV dataset and their seconds from RUN
+(an earlier run's ``--out``, of the same ``expert_steps``, ``isv_episodes`` and ``held_out``),
+and draws the held-out goals again from their seeds, without the expert (FetchReach draws a goal
+at each reset; its steps do not touch its random generator). The SAC + HER baselines train for
+the new transfer's seconds again, so only they differ from what RUN would give.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -76,13 +86,23 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import coachgan_envs  # noqa: F401  (registers ArmReach3D-v0)
 from benchmarks.callbacks import TimeBudget
-from benchmarks.coachgan_reacher import Preset, summarize
+from benchmarks.coachgan_reacher import (
+    Preset,
+    saved_expert_files,
+    saved_expert_problems,
+    summarize,
+)
 from benchmarks.figures import mean_bars, pyplot, save_figure
 from benchmarks.harness import (
+    TEACHER_STUDENT_OVERRIDES,
     StageClock,
+    add_expert_from,
     add_out,
     add_preset,
+    add_preset_overrides,
     add_seed_count,
+    checked_expert_from,
+    preset_overrides,
     print_stage_times,
     print_table,
     stats,
@@ -311,6 +331,18 @@ def play(
     return Episodes(np.array(goal), np.array(reached), np.array(success, dtype=bool))
 
 
+def drawn_goals(envs: Sequence[gym.Env], n_episodes: int, seed: int) -> np.ndarray:
+    """The goals FetchReach draws for :func:`play` on ``envs`` with the same ``n_episodes`` and
+    ``seed``, without playing: each is drawn at a reset, in :func:`play`'s order, and the
+    episodes' steps do not touch the env's random generator."""
+    goals = []
+    for start in range(0, n_episodes, len(envs)):
+        for k, env in enumerate(envs[: min(len(envs), n_episodes - start)]):
+            obs, _ = env.reset(seed=seed + k if start == 0 else None)
+            goals.append(obs["desired_goal"])
+    return np.array(goals)
+
+
 def policy_actions(model: Any) -> Callable[[np.ndarray, Any], np.ndarray]:
     """The deterministic actions of an SB3 model trained behind ``VecNormalize``."""
     policy = NormalizedPolicy(model)
@@ -320,16 +352,15 @@ def policy_actions(model: Any) -> Callable[[np.ndarray, Any], np.ndarray]:
 # --- the ISV dataset --------------------------------------------------------------------------
 
 
-def save_isv_dataset(path: Path, played: Episodes) -> Path:
-    """The teacher's pairs (``goals``, ``gripper_positions``: the episodes of ``played`` that
-    ended within the radius) and the number of episodes played, as one ``.npz`` written
-    atomically."""
+def save_isv_dataset(path: Path, goals: np.ndarray, grippers: np.ndarray, episodes: int) -> Path:
+    """The teacher's pairs (``goals``, ``gripper_positions``: the episodes that ended within the
+    radius) and the number of episodes played, as one ``.npz`` written atomically."""
     with atomic_write(path) as f:
         np.savez(
             f,
-            goals=played.goal[played.success],
-            gripper_positions=played.reached[played.success],
-            episodes=np.array(len(played.success)),
+            goals=goals,
+            gripper_positions=grippers,
+            episodes=np.array(episodes),
             distance_threshold=np.array(FETCH_DISTANCE_THRESHOLD),
         )
     return path
@@ -344,17 +375,21 @@ def load_isv_dataset(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 # --- one seed ---------------------------------------------------------------------------------
 
 
-def run_seed(seed: int, preset: dict, out: str) -> dict:
-    """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
-    results, seconds and extras, and under ``"figure"`` what :func:`make_figure` draws of it."""
-    preset = Preset(**preset)
-    torch.set_num_threads(1)
-    torch.manual_seed(seed)
-    clock = StageClock()
-    results, seconds, extra = {}, {}, {}
+def log(msg: str) -> None:
+    print(msg, flush=True)
 
-    def log(msg: str) -> None:
-        print(msg, flush=True)
+
+def expert_and_dataset(
+    seed: int,
+    preset: Preset,
+    clock: StageClock,
+    results: dict[str, Any],
+    seconds: dict[str, float],
+    extra: dict[str, Any],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Train ``seed``'s expert, score it on the held-out goals and record its ISV dataset
+    (filling in ``results``, ``seconds`` and ``extra``): the teacher's ``(goals, grippers)``
+    pairs and the held-out goals."""
 
     log(f"[seed {seed}] expert: SAC + HER on {EXPERT_ENV_ID}, {preset.expert_steps} steps")
     with clock("expert: training"):
@@ -364,7 +399,6 @@ def run_seed(seed: int, preset: dict, out: str) -> dict:
         held_out = play(fetch, preset.held_out, policy_actions(model), fetch_outcome, HELD_OUT_SEED)
     held = held_out.goal  # drawn by FetchReach: every model is scored on these
     results["expert"] = held_out.scores()
-    log(f"  expert: {results['expert']}")
 
     log(f"[seed {seed}] ISV dataset: {preset.isv_episodes} expert episodes on FetchReach goals")
     isv_seed = ISV_SEED + PLAY_ENVS * seed
@@ -385,6 +419,41 @@ def run_seed(seed: int, preset: dict, out: str) -> dict:
         if len(goals)
         else float("nan"),
     }
+    return goals, grippers, held
+
+
+def run_seed(seed: int, preset: dict, out: str, expert_from: str | None = None) -> dict:
+    """One seed of the study (a run of the sweep, ``preset`` a :class:`Preset` as a dict): its
+    results, seconds and extras, and under ``"figure"`` what :func:`make_figure` draws of it.
+    With ``expert_from`` (the folder of an earlier run) the expert's scores, ISV dataset and
+    their seconds are that run's, and the held-out goals are drawn again (:func:`drawn_goals`)."""
+    preset = Preset(**preset)
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    clock = StageClock()
+    results, seconds, extra = {}, {}, {}
+
+    artifacts = Path(out) / f"seed{seed}"
+    if expert_from is None:
+        goals, grippers, held = expert_and_dataset(seed, preset, clock, results, seconds, extra)
+        save_isv_dataset(artifacts / "isv_dataset.npz", goals, grippers, preset.isv_episodes)
+    else:
+        log(f"[seed {seed}] expert and ISV dataset: loaded from {expert_from}")
+        dataset_path, record_path = saved_expert_files(Path(expert_from), seed)
+        record = json.loads(record_path.read_text())["result"]
+        results["expert"] = record["results"]["expert"]
+        for key in ("expert", "isv_dataset"):
+            seconds[key] = record["seconds"][key]
+        extra["isv"], extra["expert_from"] = record["extra"]["isv"], expert_from
+        goals, grippers = load_isv_dataset(dataset_path)
+        with atomic_write(artifacts / "isv_dataset.npz") as f:
+            f.write(dataset_path.read_bytes())
+        with clock("expert: held-out goals drawn again"):
+            fetch = [gym.make(EXPERT_ENV_ID) for _ in range(min(PLAY_ENVS, preset.held_out))]
+            held = drawn_goals(fetch, preset.held_out, HELD_OUT_SEED)
+        for env in fetch:
+            env.close()
+    log(f"  expert: {results['expert']}")
     if len(goals) < 2:
         raise SystemExit(f"the expert gave {len(goals)} (goal, gripper) pairs: train it longer")
 
@@ -397,8 +466,6 @@ def run_seed(seed: int, preset: dict, out: str) -> dict:
             fit_teachers, goals, grippers, preset.teacher_steps, preset.teacher_members, seed
         )
     extra["teacher_calibration"] = teacher.calibration
-    artifacts = Path(out) / f"seed{seed}"
-    save_isv_dataset(artifacts / "isv_dataset.npz", dataset)
     teacher.save(artifacts / "teacher.pt")
 
     figure = {"held": held[:FIGURE_GOALS].tolist(), "students": {}}
@@ -591,16 +658,30 @@ def main() -> None:
     add_out(parser)
     add_seed_count(parser, default=1, help="how many seeds")
     add_preset(parser, PRESETS, default="default")
+    add_preset_overrides(parser, TEACHER_STUDENT_OVERRIDES)
+    add_expert_from(parser, "the expert's scores and ISV dataset (same preset)")
     add_sweep_options(parser)
     args = parser.parse_args()
     start = time.perf_counter()
+    overrides = preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
     torch.set_num_threads(1)
-    preset = PRESETS[args.preset]
+    preset = replace(PRESETS[args.preset], **overrides)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    expert_from = checked_expert_from(
+        parser,
+        args.expert_from,
+        seeds,
+        lambda run, seed: saved_expert_problems(run, seed, preset),
+    )
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [
-        Run(f"seed{seed}", run_seed, dict(seed=seed, preset=asdict(preset), out=str(args.out)))
-        for seed in range(args.first_seed, args.first_seed + args.seeds)
+        Run(
+            f"seed{seed}",
+            run_seed,
+            dict(seed=seed, preset=asdict(preset), out=str(args.out), expert_from=expert_from),
+        )
+        for seed in seeds
     ]
     finished = list(run_grid(runs, args.out, SweepOptions.from_args(args)).values())
     figure = finished[0]["figure"]

@@ -356,7 +356,7 @@ def test_profile_times_mbddpg_against_ddpg(tmp_path):
     assert row["seconds_per_step"] > 0 and row["step_ratio"] > 0 and row["update_ratio"] > 0
 
 
-@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher"])
+@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher", "coachgan_fetch"])
 def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_path):
     done = subprocess.run(
         [
@@ -376,7 +376,7 @@ def test_the_studies_refuse_a_teacher_of_no_starts_before_training(study, tmp_pa
     assert done.returncode == 2 and "--teacher-members must be >= 1, got 0" in done.stderr
 
 
-@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher"])
+@pytest.mark.parametrize("study", ["coachgan_transfer", "coachgan_reacher", "coachgan_fetch"])
 @pytest.mark.parametrize(
     ("args", "message"),
     [

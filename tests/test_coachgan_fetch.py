@@ -1,12 +1,32 @@
 """The FetchReach-to-3D-arms CoachGAN study runs end to end on its smoke preset and writes what
-it promises (slow: about a minute)."""
+it promises (slow: about two minutes, the rerun from its expert included)."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from helpers import run_benchmark
 
-from benchmarks.coachgan_fetch import STUDENT_ARMS, load_isv_dataset
+from benchmarks.coachgan_fetch import (
+    EXPERT_ENV_ID,
+    STUDENT_ARMS,
+    drawn_goals,
+    fetch_outcome,
+    load_isv_dataset,
+    play,
+)
 from coachgan_sb3.coachgan.teacher import load_teacher
+
+
+def test_goals_drawn_without_playing_are_the_played_ones():
+    """--expert-from draws the held-out goals again without the expert: FetchReach's steps do
+    not change the goals its later resets draw (two copies, three rounds)."""
+    rng = np.random.default_rng(0)
+    envs = [gym.make(EXPERT_ENV_ID) for _ in range(2)]
+    played = play(envs, 5, lambda _, obs: rng.uniform(-1, 1, (len(obs["observation"]), 4)),
+                  fetch_outcome, seed=7)  # fmt: skip
+    again = drawn_goals([gym.make(EXPERT_ENV_ID) for _ in range(2)], 5, seed=7)
+    np.testing.assert_array_equal(again, played.goal)
+    assert len(np.unique(again, axis=0)) == 5
 
 
 @pytest.mark.slow
@@ -43,3 +63,19 @@ def test_coachgan_fetch_smoke(tmp_path):
     assert np.all(np.linalg.norm(grippers - goals, axis=1) <= 0.05)
     assert load_teacher(tmp_path / "seed0" / "teacher.pt").fitted
     assert (tmp_path / "coachgan_fetch.png").stat().st_size > 10_000
+
+    # The same seed from the run's saved expert scores and ISV dataset: everything after them
+    # again, but the baselines, which train for the new transfer's seconds
+    again = run_benchmark(
+        "coachgan_fetch", tmp_path / "again", "--preset", "smoke", "--serial",
+        "--expert-from", str(tmp_path),
+    )  # fmt: skip
+    first, second = seed, again["per_seed"][0]
+    for run in (first, second):
+        for arm in STUDENT_ARMS:
+            del run["results"][f"sac_her_scratch_{arm}"]
+    assert second["results"] == first["results"]
+    for key in ("expert", "isv_dataset"):
+        assert second["seconds"][key] == first["seconds"][key]
+    assert second["extra"]["isv"] == first["extra"]["isv"]
+    assert second["extra"]["expert_from"] == str(tmp_path.resolve())
