@@ -110,8 +110,7 @@ class CoachGANStudent(CheckedLoad, BaseAlgorithm):
             generator can push a joint into ``tanh``'s flat tail, where its gradient vanishes,
             and keep the arm folded at a limit for every condition that needs it unfolded (the
             4-link reacher student of issue 19 held its distal joints at 172 degrees for the
-            far goals).
-            0 turns it off.
+            far goals). 0 turns it off.
         learning_rate: Adam learning rate, finite and > 0 (or a schedule, whose value at the
             start, progress 1, is checked).
         batch_size: (condition, noise) samples per gradient step, >= 1.

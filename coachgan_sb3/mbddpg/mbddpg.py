@@ -152,8 +152,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     Defaults: one set for every env, measured on five benchmark envs (``benchmarks/RESULTS.md``,
     "ModelBasedDDPG on one set of defaults"): one actor-critic update per env step with the
     models updated at each, the critic's policy correction and the termination model on, the
-    adversarial stream off, model networks of [128, 128]. With torch on two threads a busy
-    2-core machine ran it about 10x slower than on one: call ``torch.set_num_threads(1)`` there.
+    adversarial stream and the actor's saturation penalty off, model networks of [128, 128].
+    With torch on two threads a busy 2-core machine ran it about 10x slower than on one: call
+    ``torch.set_num_threads(1)`` there.
 
     Args:
         policy: the policy model to use (only ``"MlpPolicy"``: observations must be a flat Box).
