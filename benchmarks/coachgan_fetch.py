@@ -67,11 +67,10 @@ the new transfer's seconds again, so only they differ from what RUN would give.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -88,8 +87,8 @@ import coachgan_envs  # noqa: F401  (registers ArmReach3D-v0)
 from benchmarks.callbacks import TimeBudget
 from benchmarks.coachgan_reacher import (
     Preset,
-    saved_expert_files,
-    saved_expert_problems,
+    load_saved_expert,
+    preset_and_expert_from,
     summarize,
 )
 from benchmarks.figures import mean_bars, pyplot, save_figure
@@ -101,8 +100,6 @@ from benchmarks.harness import (
     add_preset,
     add_preset_overrides,
     add_seed_count,
-    checked_expert_from,
-    preset_overrides,
     print_stage_times,
     print_table,
     stats,
@@ -439,11 +436,7 @@ def run_seed(seed: int, preset: dict, out: str, expert_from: str | None = None) 
         save_isv_dataset(artifacts / "isv_dataset.npz", goals, grippers, preset.isv_episodes)
     else:
         log(f"[seed {seed}] expert and ISV dataset: loaded from {expert_from}")
-        dataset_path, record_path = saved_expert_files(Path(expert_from), seed)
-        record = json.loads(record_path.read_text())["result"]
-        results["expert"] = record["results"]["expert"]
-        for key in ("expert", "isv_dataset"):
-            seconds[key] = record["seconds"][key]
+        dataset_path, record = load_saved_expert(Path(expert_from), seed, results, seconds)
         extra["isv"], extra["expert_from"] = record["extra"]["isv"], expert_from
         goals, grippers = load_isv_dataset(dataset_path)
         with atomic_write(artifacts / "isv_dataset.npz") as f:
@@ -663,16 +656,8 @@ def main() -> None:
     add_sweep_options(parser)
     args = parser.parse_args()
     start = time.perf_counter()
-    overrides = preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
+    preset, seeds, expert_from = preset_and_expert_from(parser, args, PRESETS)
     torch.set_num_threads(1)
-    preset = replace(PRESETS[args.preset], **overrides)
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    expert_from = checked_expert_from(
-        parser,
-        args.expert_from,
-        seeds,
-        lambda run, seed: saved_expert_problems(run, seed, preset),
-    )
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [

@@ -46,9 +46,11 @@ experts again. Usage::
 
 from __future__ import annotations
 
+import argparse
 import json
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -151,6 +153,20 @@ def saved_expert_files(run: Path, seed: int) -> tuple[Path, Path]:
     return run / f"seed{seed}" / "isv_dataset.npz", run / "runs" / f"seed{seed}.json"
 
 
+def load_saved_expert(
+    run: Path, seed: int, results: dict[str, Any], seconds: dict[str, float]
+) -> tuple[Path, dict[str, Any]]:
+    """What ``--expert-from run`` gives ``seed``: its expert's scores (``results["expert"]``)
+    and the expert's and ISV dataset's ``seconds``, filled in from the run's record; returns
+    the saved ISV dataset's path and that record (the seed's result)."""
+    dataset_path, record_path = saved_expert_files(run, seed)
+    record = json.loads(record_path.read_text())["result"]
+    results["expert"] = record["results"]["expert"]
+    for key in ("expert", "isv_dataset"):
+        seconds[key] = record["seconds"][key]
+    return dataset_path, record
+
+
 def saved_expert_problems(run: Path, seed: int, preset: Preset) -> list[str]:
     """Why ``--expert-from run`` cannot give ``seed``'s expert to a run of ``preset``: the files
     of :func:`saved_expert_files` that ``run`` lacks, or the preset fields of
@@ -165,6 +181,25 @@ def saved_expert_problems(run: Path, seed: int, preset: Preset) -> list[str]:
         for field in EXPERT_FIELDS
         if theirs[field] != getattr(preset, field)
     ]
+
+
+def preset_and_expert_from(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, presets: dict[str, Preset]
+) -> tuple[Preset, range, str | None]:
+    """A reaching study's preset (``--preset`` with the teacher and student overrides), its
+    seeds, and ``--expert-from``'s folder checked against them (None without it): a usage
+    error, before anything trains, for a bad override or an earlier run that cannot serve."""
+    preset = replace(
+        presets[args.preset], **preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
+    )
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    expert_from = checked_expert_from(
+        parser,
+        args.expert_from,
+        seeds,
+        lambda run, seed: saved_expert_problems(run, seed, preset),
+    )
+    return preset, seeds, expert_from
 
 
 def run_seed(seed: int, preset: dict, isv: str, out: str, expert_from: str | None = None) -> dict:
@@ -202,11 +237,7 @@ def run_seed(seed: int, preset: dict, isv: str, out: str, expert_from: str | Non
         )
     else:
         log(f"[seed {seed}] expert and ISV dataset: loaded from {expert_from}")
-        dataset_path, record_path = saved_expert_files(Path(expert_from), seed)
-        record = json.loads(record_path.read_text())["result"]
-        results["expert"] = record["results"]["expert"]
-        for key in ("expert", "isv_dataset"):
-            seconds[key] = record["seconds"][key]
+        dataset_path, record = load_saved_expert(Path(expert_from), seed, results, seconds)
         expert_fingertips = record["figure"]["expert_fingertips"]
         dataset = GoalISVDataset.load(dataset_path)
         extra["expert_from"] = expert_from
@@ -353,16 +384,8 @@ def main() -> None:
     add_expert_from(parser, "the expert's scores and ISV dataset (same preset)")
     add_sweep_options(parser)
     args = parser.parse_args()
-    overrides = preset_overrides(parser, args, TEACHER_STUDENT_OVERRIDES)
+    preset, seeds, expert_from = preset_and_expert_from(parser, args, PRESETS)
     torch.set_num_threads(1)
-    preset = replace(PRESETS[args.preset], **overrides)
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    expert_from = checked_expert_from(
-        parser,
-        args.expert_from,
-        seeds,
-        lambda run, seed: saved_expert_problems(run, seed, preset),
-    )
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = [
