@@ -109,10 +109,12 @@ def test_normalisation_follows_replay_buffer():
 
 
 def test_one_normalizer_is_read_by_every_model_network(tmp_path):
-    model = make_model(demonstrations=np.zeros((10, 3), dtype=np.float32))
+    model = make_model(
+        demonstrations=np.zeros((10, 3), dtype=np.float32), normalize_actor_input=True
+    )
     model.learn(150)
     normalizer = model.normalizer
-    for holder in (model.policy, model.critic, model.critic_target, model.dynamics):
+    for holder in (model.policy, model.actor, model.critic, model.critic_target, model.dynamics):
         assert holder.normalizer is normalizer
     # Buffers only: polyak_update (over parameters) never averages it into V_target
     assert not list(normalizer.parameters())
@@ -123,6 +125,7 @@ def test_one_normalizer_is_read_by_every_model_network(tmp_path):
     def outputs() -> dict[str, torch.Tensor]:
         with torch.no_grad():
             return {
+                "pi": model.actor(obs),
                 "G": model.dynamics(obs, actions),
                 "r": model.reward_model(model.dynamics.inputs(obs, actions)),
                 "V": model.critic(obs),
@@ -138,10 +141,67 @@ def test_one_normalizer_is_read_by_every_model_network(tmp_path):
 
     model.save(tmp_path / "model.zip")
     loaded = ModelBasedDDPG.load(tmp_path / "model.zip")
-    for holder in (loaded.policy, loaded.critic, loaded.critic_target, loaded.dynamics):
+    holders = (loaded.policy, loaded.actor, loaded.critic, loaded.critic_target, loaded.dynamics)
+    for holder in holders:
         assert holder.normalizer is loaded.normalizer
     for name, buffer in normalizer.state_dict().items():
         torch.testing.assert_close(loaded.normalizer.state_dict()[name], buffer, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("normalize_actor_input", [True, False])
+def test_the_actor_does_not_depend_on_the_observations_units(normalize_actor_input):
+    """Observations in other units and with an offset (3 x + 10), with the statistics that the
+    replay buffer would then give, leave the actions as they were: the actor reads them
+    normalised. Raw, it acts otherwise."""
+    model = make_model(normalize_actor_input=normalize_actor_input)
+    model.learn(150)
+    obs = np.random.default_rng(0).uniform(-1.0, 1.0, (64, 3)).astype(np.float32)
+    before = model.predict(obs)[0]
+    with torch.no_grad():
+        model.normalizer.obs.mean.mul_(3.0).add_(10.0)
+        model.normalizer.obs.std.mul_(3.0)
+    after = model.predict(3.0 * obs + 10.0)[0]
+    if normalize_actor_input:
+        np.testing.assert_allclose(after, before, atol=1e-5)
+    else:
+        assert np.abs(after - before).max() > 0.1
+
+
+class OffsetObservationEnv(gym.Env):
+    """A point x in [-10, 10] moved by 0.3 (a - 1) per step, a in [0, 2], rewarded -(x - 1)^2,
+    with a second observation that is always 5: an offset that a raw-observation actor reads
+    as a large constant input."""
+
+    def __init__(self):
+        self.observation_space = gym.spaces.Box(-10.0, 10.0, (2,), np.float32)
+        self.action_space = gym.spaces.Box(0.0, 2.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.steps = self.np_random.uniform(-2.0, 2.0), 0
+        return np.array([self.x, 5.0], np.float32), {}
+
+    def step(self, action):
+        self.x = float(np.clip(self.x + 0.3 * (action[0] - 1.0), -10.0, 10.0))
+        self.steps += 1
+        obs = np.array([self.x, 5.0], np.float32)
+        return obs, -((self.x - 1.0) ** 2), False, self.steps == 30, {}
+
+
+def test_an_observation_offset_does_not_pin_the_actor_to_a_bound():
+    """The defaults but the step budget and the actor's normalised observations: on raw ones
+    (the default) the offset drove the actor to the bound a = 2 for good on this seed and on
+    seed 2 (x ran to the wall at 10); normalised, the actor brings x to its target 1 on seeds
+    0-3."""
+    env = OffsetObservationEnv()
+    model = ModelBasedDDPG(
+        "MlpPolicy", env, learning_starts=100, normalize_actor_input=True, seed=0
+    )
+    model.learn(1500)
+    obs, _ = env.reset(seed=100)
+    for _ in range(30):
+        obs, *_ = env.step(model.predict(obs)[0])
+    assert abs(env.x - 1.0) < 0.3
 
 
 def test_actor_step_leaves_the_model_unchanged():
@@ -356,6 +416,25 @@ def test_files_saved_before_the_termination_model_load(tmp_path):
     assert "train/termination_loss" not in loaded.logger.name_to_value
 
 
+def test_files_saved_before_the_actor_could_read_normalised_observations_load(tmp_path):
+    model = make_model()
+    model.learn(150)
+    model.save(tmp_path / "model.zip")
+
+    def without_the_flag(content: bytes) -> bytes:
+        data = json.loads(content)
+        del data["policy_kwargs"]["normalize_actor_input"]
+        return json.dumps(data).encode()
+
+    old = rewrite_zip_member(tmp_path / "model.zip", tmp_path / "old.zip", "data", without_the_flag)
+    loaded = ModelBasedDDPG.load(old)
+    # Built as it was saved: the actor on raw observations
+    assert not loaded.normalize_actor_input and not hasattr(loaded.actor, "normalizer")
+    assert same(model.policy.state_dict(), loaded.policy.state_dict())
+    observations = np.stack([loaded.observation_space.sample() for _ in range(8)])
+    np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
+
+
 def test_same_seed_same_weights():
     def trained(seed: int) -> dict[str, torch.Tensor]:
         noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
@@ -402,6 +481,7 @@ def test_same_seed_same_weights():
         ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
         ({"termination_model": 1}, "termination_model must be True or False, got 1"),
+        ({"normalize_actor_input": None}, "normalize_actor_input must be True or False"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),
         ({"demo_reward_form": "ratio"}, r"demo_reward_form must be one of \('difference'"),
         ({"demo_train_freq": 0}, "demo_train_freq must be an integer >= 1"),

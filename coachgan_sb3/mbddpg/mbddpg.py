@@ -106,11 +106,11 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     Networks: an actor pi(s); a state-value critic V(s) with a target copy; an environment
     generator G(s, a) predicting the change of state; a reward model r(s, a); a WGAN-GP
     transition critic D_m(s, a, s') (the adversarial model stream); and, with demonstrations, an
-    expert-state critic L(s). All but the actor read observations, and G predicts changes of
-    state, normalised by the replay buffer's running statistics, one module (``normalizer``)
-    set once per ``train`` call (on Reacher-v5 the spreads of the coordinates differ by about
-    8x, and V on raw observations needs about twice the env steps to reach the benchmark's
-    threshold). One gradient step:
+    expert-state critic L(s). All but the actor (it too with ``normalize_actor_input``) read
+    observations, and G predicts changes of state, normalised by the replay buffer's running
+    statistics, one module (``normalizer``) set once per ``train`` call (on Reacher-v5 the
+    spreads of the coordinates differ by about 8x, and V on raw observations needs about twice
+    the env steps to reach the benchmark's threshold). One gradient step:
 
     - G: MSE on the normalised change of state, plus ``adversarial_weight`` times the WGAN
       generator loss -D_m(s, a, G(s, a)); D_m gets ``transition_critic_steps`` WGAN-GP steps first.
@@ -152,7 +152,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     Defaults: one set for every env, measured on five benchmark envs (``benchmarks/RESULTS.md``,
     "ModelBasedDDPG on one set of defaults"): one actor-critic update per env step with the
     models updated at each, the critic's policy correction and the termination model on, the
-    adversarial stream and the actor's saturation penalty off, model networks of [128, 128].
+    adversarial stream, the actor's saturation penalty and its normalised observations off,
+    model networks of [128, 128].
     With torch on two threads a busy 2-core machine ran it about 10x slower than on one: call
     ``torch.set_num_threads(1)`` there.
 
@@ -220,6 +221,17 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             Pendulum-v1, 5500 against 3500 on InvertedPendulum-v5, and 9500 against 10000 on
             InvertedDoublePendulum-v5 with one seed of five at 35500 (``benchmarks/RESULTS.md``).
             ``train/actor_saturated`` logs the share of pre-``tanh`` outputs past 2.5 either way.
+        normalize_actor_input: whether the actor reads the observation standardised by the
+            replay buffer's running statistics, as V, G and r do (True or False). On raw
+            observations an offset or a wide spread is a large input that can push the actor's
+            output into ``tanh``'s flat tail for good: beside a constant observation of 5 the
+            actor stayed at its bound on two seeds of four, and on Hopper-v5 one seed of four
+            never learnt; normalised, neither happened. Off by default because across the
+            benchmark envs (five seeds each) the gain is not general: fewer median steps to the
+            threshold on Reacher-v5, the 3-link reacher and InvertedPendulum-v5 (4000, 5000 and
+            3000 against 5000, 6000 and 3500), the same on Pendulum-v1 (2250), but on
+            InvertedDoublePendulum-v5 two seeds of five never reached it in 40000 steps
+            (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on raw observations.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
@@ -297,6 +309,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         policy_correction: bool = True,
         termination_model: bool = True,
         saturation_penalty: float = 0.0,
+        normalize_actor_input: bool = False,
         transition_critic_steps: int = 1,
         gradient_penalty_weight: float = 10.0,
         demonstrations: "np.ndarray | str | os.PathLike[str] | MinariDataset | None" = None,
@@ -360,6 +373,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         for name, flag in (
             ("policy_correction", policy_correction),
             ("termination_model", termination_model),
+            ("normalize_actor_input", normalize_actor_input),
         ):
             if not isinstance(flag, bool):
                 raise ValueError(f"{name} must be True or False, got {flag!r}")
@@ -404,6 +418,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.policy_correction = policy_correction
         self.termination_model = termination_model
         self.saturation_penalty = saturation_penalty
+        self.normalize_actor_input = normalize_actor_input
         self.transition_critic_steps = transition_critic_steps
         self.gradient_penalty_weight = gradient_penalty_weight
         self.demo_reward = demo_reward
@@ -421,6 +436,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             use_transition_critic=adversarial_weight > 0,
             use_demo_discriminator=self.demonstrations is not None,
             use_termination_model=termination_model,
+            normalize_actor_input=normalize_actor_input,
         )
         self._n_model_updates = 0
         # Running statistics of the observations and state changes stored in the replay buffer
@@ -454,6 +470,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self._create_aliases()
         # What the policy was built with: files saved before the termination model have none
         self.termination_model = self.policy.use_termination_model
+        self.normalize_actor_input = self.policy.normalize_actor_input
         if self._obs_rms is None:
             self._obs_rms = RunningMeanStd(shape=self.observation_space.shape)
             self._delta_rms = RunningMeanStd(shape=self.observation_space.shape)
@@ -483,7 +500,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         # Update learning rate according to lr schedule
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
-        # Every network but the actor reads these statistics: set once per call
+        # Every network but the actor (it too with normalize_actor_input) reads these
+        # statistics: set once per call
         assert self._obs_rms is not None and self._delta_rms is not None
         self.normalizer.set_statistics(self._obs_rms, self._delta_rms)
 

@@ -3,7 +3,8 @@
 The policy owns every network the algorithm trains, so that ``policy.state_dict()`` (and therefore
 ``save``/``load``) covers all of them:
 
-- ``actor`` pi(s), a deterministic tanh policy (SB3's TD3 actor);
+- ``actor`` pi(s), a deterministic tanh policy (SB3's TD3 actor, on the normalised observation
+  with ``normalize_actor_input``);
 - ``critic`` V(s), a state-value network, and its polyak-averaged copy ``critic_target``;
 - ``dynamics`` G(s, a), the environment model predicting the normalised change of state;
 - ``reward_model`` r(s, a), fitted to the environment's rewards, and with the termination model
@@ -13,9 +14,10 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
   (``None`` when that stream is off);
 - ``demo_discriminator`` L(s), the expert-vs-agent state critic of the demonstration reward
   (``None`` without demonstrations);
-- ``normalizer``, the replay buffer's statistics that every network but the actor reads. It is
-  one module held by ``critic``, ``critic_target`` and ``dynamics`` as well, so its buffers
-  appear under each of their keys in the state dict, all of them one tensor.
+- ``normalizer``, the replay buffer's statistics that every network reads (the actor only with
+  ``normalize_actor_input``). It is one module held by ``critic``, ``critic_target``,
+  ``dynamics`` and then ``actor`` as well, so its buffers appear under each of their keys in the
+  state dict, all of them one tensor.
 """
 
 from collections.abc import Mapping
@@ -25,7 +27,11 @@ import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
-from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
+from stable_baselines3.common.preprocessing import (
+    get_action_dim,
+    get_flattened_obs_dim,
+    preprocess_obs,
+)
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.torch_layers import (
     BaseFeaturesExtractor,
@@ -104,6 +110,26 @@ class ValueCritic(BaseModel):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         normalized = self.normalizer.obs(obs)
         return self.v_net(self.extract_features(normalized, self.features_extractor))
+
+
+class NormalizedActor(Actor):
+    """SB3's TD3 actor on the normalised observation.
+
+    Args:
+        normalizer: the statistics the observation is standardised with (shared).
+        **kwargs: the arguments of :class:`~stable_baselines3.td3.policies.Actor`.
+    """
+
+    def __init__(self, *, normalizer: ReplayNormalizer, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.normalizer = normalizer
+
+    def extract_features(  # type: ignore[override]
+        self, obs: torch.Tensor, features_extractor: BaseFeaturesExtractor
+    ) -> torch.Tensor:
+        # After SB3's preprocessing (a float cast for a Box), as V and G read it
+        preprocessed = preprocess_obs(obs, self.observation_space, self.normalize_images)
+        return features_extractor(self.normalizer.obs(preprocessed))
 
 
 class EnvironmentModel(nn.Module):
@@ -252,6 +278,10 @@ class ModelBasedDDPGPolicy(BasePolicy):
         use_demo_discriminator: whether to build L (the demonstration reward).
         use_termination_model: whether r has a termination head (``False`` by default, as in
             the files saved before it existed).
+        normalize_actor_input: whether the actor reads the observation standardised by
+            ``normalizer`` (:class:`NormalizedActor`), as every other network does; ``False``
+            by default, as in the files saved before it existed (their actors read raw
+            observations).
         features_extractor_class: features extractor of the actor and the critic.
         features_extractor_kwargs: keyword arguments to pass to the features extractor.
         normalize_images: whether to normalize images or not, dividing by 255.0.
@@ -287,6 +317,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         use_transition_critic: bool = True,
         use_demo_discriminator: bool = False,
         use_termination_model: bool = False,
+        normalize_actor_input: bool = False,
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
@@ -329,6 +360,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         self.use_transition_critic = use_transition_critic
         self.use_demo_discriminator = use_demo_discriminator
         self.use_termination_model = use_termination_model
+        self.normalize_actor_input = normalize_actor_input
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -352,7 +384,11 @@ class ModelBasedDDPGPolicy(BasePolicy):
                 **kwargs,
             ).to(self.device)
 
-        self.actor = make(Actor, self.actor_arch)
+        self.actor = (
+            make(NormalizedActor, self.actor_arch, normalizer=self.normalizer)
+            if self.normalize_actor_input
+            else make(Actor, self.actor_arch)
+        )
         self.critic = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
         self.critic_target = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
         self.critic_target.load_state_dict(self.critic.state_dict())
@@ -407,6 +443,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
                 use_transition_critic=self.use_transition_critic,
                 use_demo_discriminator=self.use_demo_discriminator,
                 use_termination_model=self.use_termination_model,
+                normalize_actor_input=self.normalize_actor_input,
                 lr_schedule=self._dummy_schedule,
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,
