@@ -225,13 +225,14 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             replay buffer's running statistics, as V, G and r do (True or False). On raw
             observations an offset or a wide spread is a large input that can push the actor's
             output into ``tanh``'s flat tail for good: beside a constant observation of 5 the
-            actor stayed at its bound on two seeds of four, and on Hopper-v5 one seed of four
-            never learnt; normalised, neither happened. Off by default because across the
-            benchmark envs (five seeds each) the gain is not general: fewer median steps to the
-            threshold on Reacher-v5, the 3-link reacher and InvertedPendulum-v5 (4000, 5000 and
-            3000 against 5000, 6000 and 3500), the same on Pendulum-v1 (2250), but on
-            InvertedDoublePendulum-v5 two seeds of five never reached it in 40000 steps
-            (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on raw observations.
+            actor stayed at its bound on two seeds of four, and on none normalised. Off by
+            default because across the benchmark envs (five seeds each) the gain is not
+            general: fewer median steps to the threshold on Reacher-v5, the 3-link reacher and
+            InvertedPendulum-v5 (4000, 5000 and 3000 against 5000, 6000 and 3500), the same on
+            Pendulum-v1 (2250), but on InvertedDoublePendulum-v5 two seeds of five never
+            reached it in 40000 steps; on Hopper-v5 one seed of four still stuck at its bounds,
+            another than on raw observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3
+            actor on raw observations.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
