@@ -16,8 +16,8 @@ The policy owns every network the algorithm trains, so that ``policy.state_dict(
   (``None`` without demonstrations);
 - ``normalizer``, the replay buffer's statistics that every network reads (the actor only with
   ``normalize_actor_input``). It is one module held by ``critic``, ``critic_target``,
-  ``dynamics`` and then ``actor`` as well, so its buffers appear under each of their keys in the
-  state dict, all of them one tensor.
+  ``dynamics`` (and then ``actor``) as well, so its buffers appear under each of their keys in
+  the state dict, all of them one tensor.
 """
 
 from collections.abc import Mapping
