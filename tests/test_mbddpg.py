@@ -1,6 +1,8 @@
+import copy
 import io
 import json
 import math
+from collections import defaultdict
 
 import gymnasium as gym
 import numpy as np
@@ -284,27 +286,76 @@ def test_actor_gradient_flows_through_the_model():
     assert actions.grad is not None and actions.grad.abs().sum() > 0
 
 
+def value_targets(model: ModelBasedDDPG, replay_data) -> torch.Tensor:
+    """V's targets on ``replay_data``, the model's step from the actor's actions as in ``train``."""
+    obs = replay_data.observations
+    with torch.no_grad():
+        own_step = model._model_step(obs, model.actor(obs))
+    return model._value_targets(replay_data, *own_step, defaultdict(list))
+
+
 def test_policy_correction_prices_the_actors_action_with_the_model():
     model = make_model()  # the default
     model.learn(150)
     assert np.isfinite(model.logger.name_to_value["train/policy_correction"])
-    obs = torch.as_tensor(model.replay_buffer.observations[:64, 0])
-    replayed = torch.as_tensor(model.replay_buffer.actions[:64, 0])
+    replay_data = model._sample(64)
+    obs, actions = replay_data.observations, replay_data.actions
+    plain = copy.deepcopy(model)
+    plain.policy_correction = False
     with torch.no_grad():
-        own = model.actor(obs)
-        correction = model.policy_correction_term(obs, own, replayed)
-        # Q(s, pi(s)) - Q(s, a), with the model's Q(s, a) = r(s, a) + gamma V_target(G(s, a))
-        expected = model.model_return(obs, own, model.critic_target) - model.model_return(
-            obs, replayed, model.critic_target
+        own_actions = model.actor(obs)
+        # Without the option the critic's target is the real transition's alone
+        uncorrected = replay_data.rewards + model.gamma * (
+            1 - replay_data.dones
+        ) * model.critic_target(replay_data.next_observations)
+        torch.testing.assert_close(value_targets(plain, replay_data), uncorrected)
+        # With it, + Q(s, pi(s)) - Q(s, a), the model's Q(s, a) = r(s, a) + gamma (1 - p_T)
+        # V_target(G(s, a))
+        expected = (
+            uncorrected
+            + model.model_return(obs, own_actions, model.critic_target)
+            - model.model_return(obs, actions, model.critic_target)
         )
-        torch.testing.assert_close(correction, expected)
-        assert correction.abs().mean() > 0
+        torch.testing.assert_close(value_targets(model, replay_data), expected)
+        assert (expected - uncorrected).abs().mean() > 1e-3
         # Nothing to correct where the buffer holds the actor's own action
-        assert torch.count_nonzero(model.policy_correction_term(obs, own, own)) == 0
-    # Without the option the critic's target is the real transition's alone
-    plain = make_model(policy_correction=False)
-    plain.learn(150)
-    assert "train/policy_correction" not in plain.logger.name_to_value
+        own_replay = replay_data._replace(actions=own_actions)
+        torch.testing.assert_close(
+            value_targets(model, own_replay), value_targets(plain, own_replay)
+        )
+
+
+@torch.no_grad()
+def shift_values(network: torch.nn.Sequential, offset: float) -> None:
+    """Add ``offset`` to a value network's output (its last layer's bias)."""
+    network[-1].bias.add_(offset)
+
+
+def test_twin_critics_train_both_and_take_the_smaller_target():
+    model = make_model(n_critics=2)
+    before = [params(net) for net in (model.critic.v_net, model.critic.twin_nets[0])]
+    model.learn(150)
+    assert model.policy.n_critics == 2 and len(model.critic_target.twin_nets) == 1
+    for net, initial in zip((model.critic.v_net, model.critic.twin_nets[0]), before, strict=True):
+        assert not same(params(net), initial)
+    replay_data = model._sample(64)
+    obs, critic_target = replay_data.observations, model.critic_target
+    assert critic_target.all_values(obs).shape == (64, 2)
+    # The second V_target far above the first: the targets are the first's alone (forward)
+    shift_values(critic_target.twin_nets[0], 1e4)
+    with torch.no_grad():
+        own_actions = model.actor(obs)
+        first = replay_data.rewards + model.gamma * (1 - replay_data.dones) * critic_target(
+            replay_data.next_observations
+        )
+        first += model.model_return(obs, own_actions, critic_target)
+        first -= model.model_return(obs, replay_data.actions, critic_target)
+    torch.testing.assert_close(value_targets(model, replay_data), first)
+    # Far below: the second sets them (gamma 1e4 lower; the correction's differences cancel it)
+    shift_values(critic_target.twin_nets[0], -2e4)
+    assert (value_targets(model, replay_data) < first - 9e3).all()
+    # The actor follows the first network
+    torch.testing.assert_close(model.critic(obs), model.critic.all_values(obs)[:, :1])
 
 
 def test_adversarial_weight_zero_builds_no_transition_critic():
@@ -435,6 +486,29 @@ def test_files_saved_before_the_actor_could_read_normalised_observations_load(tm
     np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
 
 
+def test_twin_critics_are_saved_and_files_saved_before_them_load(tmp_path):
+    twin = make_model(n_critics=2)
+    twin.learn(150)
+    twin.save(tmp_path / "twin.zip")
+    loaded = ModelBasedDDPG.load(tmp_path / "twin.zip")
+    assert loaded.n_critics == 2 and same(twin.policy.state_dict(), loaded.policy.state_dict())
+
+    model = make_model()
+    model.save(tmp_path / "model.zip")
+
+    def without_the_count(content: bytes) -> bytes:
+        data = json.loads(content)
+        del data["policy_kwargs"]["n_critics"]
+        return json.dumps(data).encode()
+
+    old = rewrite_zip_member(
+        tmp_path / "model.zip", tmp_path / "old.zip", "data", without_the_count
+    )
+    loaded = ModelBasedDDPG.load(old)
+    assert loaded.n_critics == 1 and len(loaded.critic.twin_nets) == 0
+    assert same(model.policy.state_dict(), loaded.policy.state_dict())
+
+
 def test_same_seed_same_weights():
     def trained(seed: int) -> dict[str, torch.Tensor]:
         noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
@@ -480,6 +554,7 @@ def test_same_seed_same_weights():
         ({"verbose": -1}, "verbose must be an integer >= 0"),
         ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
+        ({"n_critics": 0}, "n_critics must be an integer >= 1"),
         ({"termination_model": 1}, "termination_model must be True or False, got 1"),
         ({"normalize_actor_input": None}, "normalize_actor_input must be True or False"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),

@@ -119,9 +119,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
       gradient steps.)
     - L, with demonstrations: one WGAN-GP step, expert states against the batch's next states.
       (Every ``demo_train_freq`` gradient steps.)
-    - Critic: V(s) regressed on r + gamma * (1 - done) * V_target(s') on real transitions (so it
-      values states under the replayed behaviour; the actor improves on it one model step
-      ahead). ``done`` excludes time-limit truncations, as in SB3
+    - Critic: V(s) (``n_critics`` networks) regressed on r + gamma * (1 - done) * V_target(s')
+      on real transitions (so it values states under the replayed behaviour; the actor improves
+      on it one model step ahead). ``done`` excludes time-limit truncations, as in SB3
       (``handle_timeout_termination=True`` in the replay buffer, the default; pass
       ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
       gets Q(s, pi(s)) - Q(s, a) from the model (see the parameter), so that V values the
@@ -153,7 +153,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     "ModelBasedDDPG on one set of defaults"): one actor-critic update per env step with the
     models updated at each, the critic's policy correction and the termination model on, the
     adversarial stream, the actor's saturation penalty and its normalised observations off,
-    model networks of [128, 128].
+    one value network, model networks of [128, 128].
     With torch on two threads a busy 2-core machine ran it about 10x slower than on one: call
     ``torch.set_num_threads(1)`` there.
 
@@ -204,6 +204,18 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             values the current actor rather than the mixture of past behaviours in the buffer,
             while the real reward and next state stay in the target (the model only prices the
             change of action).
+        n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning
+            at 2): each is regressed on the same targets, which read the smallest of
+            V_target's values; the actor follows the first. The actor seeks out the states
+            G(s, pi(s)) where V is too high, and the policy correction feeds those values back
+            into V's targets: on InvertedDoublePendulum-v5 one network ran away in six screened
+            runs (the critic's loss at 1e5-1e13 within a few thousand steps, the actor never
+            balancing), the normalised actor's seeds 0 and 3 among them; with two networks and
+            ``normalize_actor_input=True`` every seed of five balanced, and none of those 25
+            runs on the benchmark envs ran away. 1 by default: with the normalised actor the
+            median steps to the thresholds were lower than the defaults' on two envs, the same
+            on one and higher on two, at about 1.4x the time per env step
+            (``benchmarks/RESULTS.md``).
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with
@@ -230,9 +242,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             general: fewer median steps to the threshold on Reacher-v5, the 3-link reacher and
             InvertedPendulum-v5 (4000, 5000 and 3000 against 5000, 6000 and 3500), the same on
             Pendulum-v1 (2250), but on InvertedDoublePendulum-v5 two seeds of five never
-            reached it in 40000 steps; on Hopper-v5 one seed of four still stuck at its bounds,
-            another than on raw observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3
-            actor on raw observations.
+            reached it in 40000 steps, their critic running away (with ``n_critics=2`` all
+            five did); on Hopper-v5 one seed of four still stuck at its bounds, another than on raw
+            observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on raw
+            observations.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
@@ -308,6 +321,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         model_warmup_steps: int = 200,
         adversarial_weight: float = 0.0,
         policy_correction: bool = True,
+        n_critics: int = 1,
         termination_model: bool = True,
         saturation_penalty: float = 0.0,
         normalize_actor_input: bool = False,
@@ -343,6 +357,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             ("learning_starts", learning_starts, 0),
             ("batch_size", batch_size, 1),
             ("model_train_freq", model_train_freq, 1),
+            ("n_critics", n_critics, 1),
             ("model_warmup_steps", model_warmup_steps, 0),
             ("transition_critic_steps", transition_critic_steps, 1),
             ("demo_train_freq", demo_train_freq, 1),
@@ -417,6 +432,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.model_warmup_steps = model_warmup_steps
         self.adversarial_weight = adversarial_weight
         self.policy_correction = policy_correction
+        self.n_critics = n_critics
         self.termination_model = termination_model
         self.saturation_penalty = saturation_penalty
         self.normalize_actor_input = normalize_actor_input
@@ -438,6 +454,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             use_demo_discriminator=self.demonstrations is not None,
             use_termination_model=termination_model,
             normalize_actor_input=normalize_actor_input,
+            n_critics=n_critics,
         )
         self._n_model_updates = 0
         # Running statistics of the observations and state changes stored in the replay buffer
@@ -472,6 +489,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         # What the policy was built with: files saved before the termination model have none
         self.termination_model = self.policy.use_termination_model
         self.normalize_actor_input = self.policy.normalize_actor_input
+        self.n_critics = self.policy.n_critics
         if self._obs_rms is None:
             self._obs_rms = RunningMeanStd(shape=self.observation_space.shape)
             self._delta_rms = RunningMeanStd(shape=self.observation_space.shape)
@@ -532,26 +550,12 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             # also prices the policy correction (G, r and L do not change in between)
             own_next_obs, own_rewards, own_continues = self._model_step(obs, actions)
 
-            with torch.no_grad():
-                rewards = self.training_rewards(
-                    obs, replay_data.next_observations, replay_data.rewards
-                )
-                if self.policy_correction:
-                    replayed = self._model_step(obs, replay_data.actions)
-                    # V_target of the real next states and of the model's two, in one forward pass
-                    next_values, own_values, replayed_values = self.critic_target(
-                        torch.cat([replay_data.next_observations, own_next_obs, replayed[0]])
-                    ).chunk(3)
-                    correction = self._model_value(
-                        own_rewards, own_continues, own_values
-                    ) - self._model_value(replayed[1], replayed[2], replayed_values)
-                else:
-                    next_values = self.critic_target(replay_data.next_observations)
-                target_values = rewards + (1 - replay_data.dones) * self.gamma * next_values
-                if self.policy_correction:
-                    target_values = target_values + correction
-                    losses["policy_correction"].append(correction.abs().mean())
-            critic_loss = F.mse_loss(self.critic(obs), target_values)
+            target_values = self._value_targets(
+                replay_data, own_next_obs, own_rewards, own_continues, losses
+            )
+            # One regression per value network, on the same targets (summed, as TD3's)
+            values = self.critic.all_values(obs)
+            critic_loss = sum(F.mse_loss(v, target_values) for v in values.split(1, dim=1))
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
@@ -569,13 +573,49 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             losses["critic_loss"].append(critic_loss.detach())
             losses["actor_loss"].append(actor_loss.detach())
-            losses["reward"].append(rewards.mean())
             losses["actor_saturated"].append((pre_tanh.abs() > SATURATION_BOUND).float().mean())
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/n_model_updates", self._n_model_updates, exclude="tensorboard")
         for key, values in losses.items():
             self.logger.record(f"train/{key}", torch.stack(values).mean().item())
+
+    @torch.no_grad()
+    def _value_targets(
+        self,
+        replay_data: ReplayBufferSamples,
+        own_next_obs: torch.Tensor,
+        own_rewards: torch.Tensor,
+        own_continues: torch.Tensor | None,
+        losses: dict[str, list[torch.Tensor]],
+    ) -> torch.Tensor:
+        """V's regression targets on ``replay_data``, corrected to the actor's actions as
+        ``policy_correction`` says, given the model's step from them (G(s, pi(s)), its reward
+        and probability of going on)."""
+        obs = replay_data.observations
+        rewards = self.training_rewards(obs, replay_data.next_observations, replay_data.rewards)
+        losses["reward"].append(rewards.mean())
+        continues = 1 - replay_data.dones
+        if self.policy_correction:
+            replayed = self._model_step(obs, replay_data.actions)
+            # V_target of the real next states and of the model's two, in one forward pass
+            next_values, own_values, replayed_values = self._target_values(
+                torch.cat([replay_data.next_observations, own_next_obs, replayed[0]])
+            ).chunk(3)
+            correction = self._model_value(
+                own_rewards, own_continues, own_values
+            ) - self._model_value(replayed[1], replayed[2], replayed_values)
+            losses["policy_correction"].append(correction.abs().mean())
+            targets = rewards + continues * self.gamma * next_values + correction
+        else:
+            targets = rewards + continues * self.gamma * self._target_values(
+                replay_data.next_observations
+            )
+        return targets
+
+    def _target_values(self, obs: torch.Tensor) -> torch.Tensor:
+        """V_target(s), the smallest of its networks' values (TD3's clipped double learning)."""
+        return self.critic_target.all_values(obs).min(dim=1, keepdim=True).values
 
     def _actor_pre_tanh(self, obs: torch.Tensor) -> torch.Tensor:
         """The actor's outputs before its final tanh (SB3's TD3 ``Actor``: ``mu`` ends in one)."""
@@ -635,19 +675,6 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         loss.backward(inputs=[p for net in trained for p in net.parameters()])
         for net in trained:
             net.optimizer.step()
-
-    def policy_correction_term(
-        self, obs: torch.Tensor, own_actions: torch.Tensor, replayed_actions: torch.Tensor
-    ) -> torch.Tensor:
-        """Q(s, pi(s)) - Q(s, a) with the model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) *
-        V_target(G(s, a)) (:meth:`model_return`): what the actor's action (``own_actions``)
-        would have gained over the replayed one."""
-        # One batch of both actions: half the calls of the networks
-        both = self.model_return(
-            obs.repeat(2, 1), torch.cat([own_actions, replayed_actions]), self.critic_target
-        )
-        own, replayed = both.chunk(2)
-        return own - replayed
 
     def model_return(
         self, obs: torch.Tensor, actions: torch.Tensor, critic: ValueCritic | None = None

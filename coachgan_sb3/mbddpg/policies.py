@@ -85,6 +85,8 @@ class ValueCritic(BaseModel):
             reads the same module as V (buffers only, which the polyak update leaves alone).
         activation_fn: activation function.
         normalize_images: whether to divide image observations by 255.
+        n_critics: how many value networks, each initialised on its own (TD3's twin critics
+            at 2): ``forward`` is the first's, :meth:`all_values` all of them.
     """
 
     def __init__(
@@ -97,6 +99,7 @@ class ValueCritic(BaseModel):
         normalizer: ReplayNormalizer,
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
+        n_critics: int = 1,
     ):
         super().__init__(
             observation_space,
@@ -105,11 +108,23 @@ class ValueCritic(BaseModel):
             normalize_images=normalize_images,
         )
         self.normalizer = normalizer
+        # The first keeps its name: files saved with one critic load
         self.v_net = nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
+        self.twin_nets = nn.ModuleList(
+            nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn))
+            for _ in range(n_critics - 1)
+        )
+
+    def _features(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.extract_features(self.normalizer.obs(obs), self.features_extractor)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        normalized = self.normalizer.obs(obs)
-        return self.v_net(self.extract_features(normalized, self.features_extractor))
+        return self.v_net(self._features(obs))
+
+    def all_values(self, obs: torch.Tensor) -> torch.Tensor:
+        """Every value network's V(s), shape ``(batch, n_critics)``."""
+        features = self._features(obs)
+        return torch.cat([self.v_net(features), *(net(features) for net in self.twin_nets)], dim=1)
 
 
 class NormalizedActor(Actor):
@@ -282,6 +297,8 @@ class ModelBasedDDPGPolicy(BasePolicy):
             ``normalizer`` (:class:`NormalizedActor`), as every other network does; ``False``
             by default, as in the files saved before it existed (their actors read raw
             observations).
+        n_critics: how many value networks V is (:class:`ValueCritic`); 1 by default, as in the
+            files saved before the twin critics.
         features_extractor_class: features extractor of the actor and the critic.
         features_extractor_kwargs: keyword arguments to pass to the features extractor.
         normalize_images: whether to normalize images or not, dividing by 255.0.
@@ -318,6 +335,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         use_demo_discriminator: bool = False,
         use_termination_model: bool = False,
         normalize_actor_input: bool = False,
+        n_critics: int = 1,
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
@@ -361,6 +379,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
         self.use_demo_discriminator = use_demo_discriminator
         self.use_termination_model = use_termination_model
         self.normalize_actor_input = normalize_actor_input
+        self.n_critics = n_critics
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -389,8 +408,9 @@ class ModelBasedDDPGPolicy(BasePolicy):
             if self.normalize_actor_input
             else make(Actor, self.actor_arch)
         )
-        self.critic = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
-        self.critic_target = make(ValueCritic, self.critic_arch, normalizer=self.normalizer)
+        critic = dict(normalizer=self.normalizer, n_critics=self.n_critics)
+        self.critic = make(ValueCritic, self.critic_arch, **critic)
+        self.critic_target = make(ValueCritic, self.critic_arch, **critic)
         self.critic_target.load_state_dict(self.critic.state_dict())
         # The target is only ever polyak-updated, never in train mode
         self.critic_target.set_training_mode(False)
@@ -444,6 +464,7 @@ class ModelBasedDDPGPolicy(BasePolicy):
                 use_demo_discriminator=self.use_demo_discriminator,
                 use_termination_model=self.use_termination_model,
                 normalize_actor_input=self.normalize_actor_input,
+                n_critics=self.n_critics,
                 lr_schedule=self._dummy_schedule,
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,
