@@ -294,35 +294,37 @@ def value_targets(model: ModelBasedDDPG, replay_data) -> torch.Tensor:
     return model._value_targets(replay_data, *own_step, defaultdict(list))
 
 
+@torch.no_grad()
+def targets_by_hand(model: ModelBasedDDPG, replay_data, correction: bool = True) -> torch.Tensor:
+    """r + gamma (1 - done) V_target(s'), with ``correction`` + Q(s, pi(s)) - Q(s, a), the
+    model's Q(s, a) = r(s, a) + gamma (1 - p_T) V_target(G(s, a)); V_target's first network."""
+    obs, critic_target = replay_data.observations, model.critic_target
+    targets = replay_data.rewards + model.gamma * (1 - replay_data.dones) * critic_target(
+        replay_data.next_observations
+    )
+    if correction:
+        targets += model.model_return(obs, model.actor(obs), critic_target)
+        targets -= model.model_return(obs, replay_data.actions, critic_target)
+    return targets
+
+
 def test_policy_correction_prices_the_actors_action_with_the_model():
     model = make_model()  # the default
     model.learn(150)
     assert np.isfinite(model.logger.name_to_value["train/policy_correction"])
     replay_data = model._sample(64)
-    obs, actions = replay_data.observations, replay_data.actions
     plain = copy.deepcopy(model)
     plain.policy_correction = False
+    # Without the option the critic's target is the real transition's alone
+    uncorrected = targets_by_hand(model, replay_data, correction=False)
+    torch.testing.assert_close(value_targets(plain, replay_data), uncorrected)
+    expected = targets_by_hand(model, replay_data)
+    torch.testing.assert_close(value_targets(model, replay_data), expected)
+    assert (expected - uncorrected).abs().mean() > 1e-3
+    # Nothing to correct where the buffer holds the actor's own action
     with torch.no_grad():
-        own_actions = model.actor(obs)
-        # Without the option the critic's target is the real transition's alone
-        uncorrected = replay_data.rewards + model.gamma * (
-            1 - replay_data.dones
-        ) * model.critic_target(replay_data.next_observations)
-        torch.testing.assert_close(value_targets(plain, replay_data), uncorrected)
-        # With it, + Q(s, pi(s)) - Q(s, a), the model's Q(s, a) = r(s, a) + gamma (1 - p_T)
-        # V_target(G(s, a))
-        expected = (
-            uncorrected
-            + model.model_return(obs, own_actions, model.critic_target)
-            - model.model_return(obs, actions, model.critic_target)
-        )
-        torch.testing.assert_close(value_targets(model, replay_data), expected)
-        assert (expected - uncorrected).abs().mean() > 1e-3
-        # Nothing to correct where the buffer holds the actor's own action
-        own_replay = replay_data._replace(actions=own_actions)
-        torch.testing.assert_close(
-            value_targets(model, own_replay), value_targets(plain, own_replay)
-        )
+        own_replay = replay_data._replace(actions=model.actor(replay_data.observations))
+    torch.testing.assert_close(value_targets(model, own_replay), value_targets(plain, own_replay))
 
 
 @torch.no_grad()
@@ -343,13 +345,7 @@ def test_twin_critics_train_both_and_take_the_smaller_target():
     assert critic_target.all_values(obs).shape == (64, 2)
     # The second V_target far above the first: the targets are the first's alone (forward)
     shift_values(critic_target.twin_nets[0], 1e4)
-    with torch.no_grad():
-        own_actions = model.actor(obs)
-        first = replay_data.rewards + model.gamma * (1 - replay_data.dones) * critic_target(
-            replay_data.next_observations
-        )
-        first += model.model_return(obs, own_actions, critic_target)
-        first -= model.model_return(obs, replay_data.actions, critic_target)
+    first = targets_by_hand(model, replay_data)
     torch.testing.assert_close(value_targets(model, replay_data), first)
     # Far below: the second sets them (gamma 1e4 lower; the correction's differences cancel it)
     shift_values(critic_target.twin_nets[0], -2e4)
@@ -443,19 +439,30 @@ def test_files_saved_before_the_shared_normalizer_load(tmp_path):
     np.testing.assert_array_equal(model.predict(observations)[0], loaded.predict(observations)[0])
 
 
-def old_format_data(content: bytes) -> bytes:
-    """An SB3 ``data`` member as the version before the termination model wrote it."""
-    data = json.loads(content)
-    del data["termination_model"]
-    del data["policy_kwargs"]["use_termination_model"]
-    return json.dumps(data).encode()
+def saved_without(path, tmp_path, *keys: str):
+    """A copy of the model file ``path`` whose SB3 ``data`` member lacks ``keys`` (top-level
+    names, or ``policy_kwargs/NAME``): the file a version before those settings wrote."""
+
+    def without_keys(content: bytes) -> bytes:
+        data = json.loads(content)
+        for key in keys:
+            *parents, name = key.split("/")
+            node = data
+            for parent in parents:
+                node = node[parent]
+            del node[name]
+        return json.dumps(data).encode()
+
+    return rewrite_zip_member(path, tmp_path / "old.zip", "data", without_keys)
 
 
 def test_files_saved_before_the_termination_model_load(tmp_path):
     model = make_model(termination_model=False)
     model.learn(150)
     model.save(tmp_path / "model.zip")
-    old = rewrite_zip_member(tmp_path / "model.zip", tmp_path / "old.zip", "data", old_format_data)
+    old = saved_without(
+        tmp_path / "model.zip", tmp_path, "termination_model", "policy_kwargs/use_termination_model"
+    )
     env = make_vec_env("Pendulum-v1", n_envs=1, seed=1)
     loaded = ModelBasedDDPG.load(old, env=env)
     # Built as it was saved: no termination head, and the model's return as it was
@@ -471,13 +478,7 @@ def test_files_saved_before_the_actor_could_read_normalised_observations_load(tm
     model = make_model()
     model.learn(150)
     model.save(tmp_path / "model.zip")
-
-    def without_the_flag(content: bytes) -> bytes:
-        data = json.loads(content)
-        del data["policy_kwargs"]["normalize_actor_input"]
-        return json.dumps(data).encode()
-
-    old = rewrite_zip_member(tmp_path / "model.zip", tmp_path / "old.zip", "data", without_the_flag)
+    old = saved_without(tmp_path / "model.zip", tmp_path, "policy_kwargs/normalize_actor_input")
     loaded = ModelBasedDDPG.load(old)
     # Built as it was saved: the actor on raw observations
     assert not loaded.normalize_actor_input and not hasattr(loaded.actor, "normalizer")
@@ -495,16 +496,9 @@ def test_twin_critics_are_saved_and_files_saved_before_them_load(tmp_path):
 
     model = make_model()
     model.save(tmp_path / "model.zip")
-
-    def without_the_count(content: bytes) -> bytes:
-        data = json.loads(content)
-        del data["policy_kwargs"]["n_critics"]
-        return json.dumps(data).encode()
-
-    old = rewrite_zip_member(
-        tmp_path / "model.zip", tmp_path / "old.zip", "data", without_the_count
+    loaded = ModelBasedDDPG.load(
+        saved_without(tmp_path / "model.zip", tmp_path, "policy_kwargs/n_critics")
     )
-    loaded = ModelBasedDDPG.load(old)
     assert loaded.n_critics == 1 and len(loaded.critic.twin_nets) == 0
     assert same(model.policy.state_dict(), loaded.policy.state_dict())
 

@@ -243,9 +243,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             InvertedPendulum-v5 (4000, 5000 and 3000 against 5000, 6000 and 3500), the same on
             Pendulum-v1 (2250), but on InvertedDoublePendulum-v5 two seeds of five never
             reached it in 40000 steps, their critic running away (with ``n_critics=2`` all
-            five did); on Hopper-v5 one seed of four still stuck at its bounds, another than on raw
-            observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on raw
-            observations.
+            five did); on Hopper-v5 one seed of four still stuck at its bounds, another than
+            on raw observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on
+            raw observations.
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
