@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 import numpy as np
 import torch
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
@@ -26,6 +26,7 @@ from torch.nn import functional as F
 from coachgan_envs.checks import check_int, check_number
 from coachgan_envs.datasets import is_minari_dataset, minari_observations
 from coachgan_sb3.checks import check_base_arguments, check_env_to_learn
+from coachgan_sb3.mbddpg.buffers import ValueNStepReplayBuffer, ValueReplaySamples
 from coachgan_sb3.mbddpg.policies import (
     EnvironmentModel,
     MlpPolicy,
@@ -45,6 +46,35 @@ SelfModelBasedDDPG = TypeVar("SelfModelBasedDDPG", bound="ModelBasedDDPG")
 
 DEMO_REWARD_MODES = ("replace", "add")
 DEMO_REWARD_FORMS = ("difference", "state")
+
+
+def _check_n_step_arguments(
+    n_steps: int,
+    replay_buffer_class: type[ReplayBuffer] | None,
+    optimize_memory_usage: bool,
+    demonstrations: Any,
+) -> None:
+    if replay_buffer_class is not None and issubclass(replay_buffer_class, NStepReplayBuffer):
+        raise ValueError(
+            "replay_buffer_class must not be an NStepReplayBuffer (G and r model one-step "
+            "transitions): pass n_steps for n-step returns in the critic's targets"
+        )
+    if n_steps == 1:
+        return
+    if replay_buffer_class is not None and not issubclass(
+        replay_buffer_class, ValueNStepReplayBuffer
+    ):
+        raise ValueError(
+            f"n_steps > 1 needs replay_buffer_class None or a ValueNStepReplayBuffer, got "
+            f"{replay_buffer_class.__name__}"
+        )
+    if optimize_memory_usage:
+        raise ValueError("n_steps > 1 needs optimize_memory_usage=False")
+    if demonstrations is not None:
+        raise ValueError(
+            "n_steps > 1 needs demonstrations=None (the demonstration reward of a transition "
+            "is not summed over n steps)"
+        )
 
 
 def _is_npz_file(demonstrations: Any) -> bool:
@@ -120,7 +150,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     - L, with demonstrations: one WGAN-GP step, expert states against the batch's next states.
       (Every ``demo_train_freq`` gradient steps.)
     - Critic: V(s) (``n_critics`` networks) regressed on r + gamma * (1 - done) * V_target(s')
-      on real transitions (so it values states under the replayed behaviour; the actor improves
+      on real transitions (with ``n_steps``, the n-step return) (so it values states under the replayed behaviour; the actor improves
       on it one model step ahead). ``done`` excludes time-limit truncations, as in SB3
       (``handle_timeout_termination=True`` in the replay buffer, the default; pass
       ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
@@ -178,8 +208,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             during the rollout.
         action_noise: the action noise type (None by default), this can help for hard
             exploration problems. Cf. ``common.noise`` for the different action noise types.
-        replay_buffer_class: replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``.
-            (n-step buffers do not fit: G and r model one-step transitions.)
+        replay_buffer_class: replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``
+            (with ``n_steps > 1``, :class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`).
+            SB3's ``NStepReplayBuffer`` is refused: G and r model one-step transitions.
         replay_buffer_kwargs: keyword arguments to pass to the replay buffer on creation,
             e.g. ``{"handle_timeout_termination": False}`` to treat truncations as terminations.
         optimize_memory_usage: enable a memory efficient variant of the replay buffer at a cost
@@ -216,6 +247,12 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             median steps to the thresholds were lower than the defaults' on two envs, the same
             on one and higher on two, at about 1.4x the time per env step
             (``benchmarks/RESULTS.md``).
+        n_steps: rewards of real transitions V's targets sum before they bootstrap (an int
+            >= 1; SB3's n-step returns): r_0 + ... + gamma^(n-1) r_(n-1) + gamma^n (1 - done)
+            V_target(s_n), stopping early at the episode's end; G, r and the termination model
+            still fit one-step transitions, which the buffer gives from the same states. Values
+            propagate n times as far per update, but the later rewards are the replayed
+            behaviour's. Not with ``demonstrations``.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with
@@ -322,6 +359,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         adversarial_weight: float = 0.0,
         policy_correction: bool = True,
         n_critics: int = 1,
+        n_steps: int = 1,
         termination_model: bool = True,
         saturation_penalty: float = 0.0,
         normalize_actor_input: bool = False,
@@ -358,6 +396,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             ("batch_size", batch_size, 1),
             ("model_train_freq", model_train_freq, 1),
             ("n_critics", n_critics, 1),
+            ("n_steps", n_steps, 1),
             ("model_warmup_steps", model_warmup_steps, 0),
             ("transition_critic_steps", transition_critic_steps, 1),
             ("demo_train_freq", demo_train_freq, 1),
@@ -393,6 +432,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         ):
             if not isinstance(flag, bool):
                 raise ValueError(f"{name} must be True or False, got {flag!r}")
+        _check_n_step_arguments(n_steps, replay_buffer_class, optimize_memory_usage, demonstrations)
         if demo_reward not in DEMO_REWARD_MODES:
             raise ValueError(f"demo_reward must be one of {DEMO_REWARD_MODES}, got {demo_reward!r}")
         if demo_reward_form not in DEMO_REWARD_FORMS:
@@ -433,6 +473,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         self.adversarial_weight = adversarial_weight
         self.policy_correction = policy_correction
         self.n_critics = n_critics
+        self.n_steps = n_steps
         self.termination_model = termination_model
         self.saturation_penalty = saturation_penalty
         self.normalize_actor_input = normalize_actor_input
@@ -484,7 +525,20 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         return env
 
     def _setup_model(self) -> None:
-        super()._setup_model()
+        if self.n_steps > 1 and self.replay_buffer_class is None:
+            self.replay_buffer_class = ValueNStepReplayBuffer
+            # A copy: the caller's dict may serve another algorithm
+            self.replay_buffer_kwargs = {
+                **self.replay_buffer_kwargs,
+                "n_steps": self.n_steps,
+                "gamma": self.gamma,
+            }
+        # SB3 would make its NStepReplayBuffer (n-step transitions alone) or warn about ours
+        n_steps, self.n_steps = self.n_steps, 1
+        try:
+            super()._setup_model()
+        finally:
+            self.n_steps = n_steps
         self._create_aliases()
         # What the policy was built with: files saved before the termination model have none
         self.termination_model = self.policy.use_termination_model
@@ -593,25 +647,27 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         ``policy_correction`` says, given the model's step from them (G(s, pi(s)), its reward
         and probability of going on)."""
         obs = replay_data.observations
-        rewards = self.training_rewards(obs, replay_data.next_observations, replay_data.rewards)
-        losses["reward"].append(rewards.mean())
-        continues = 1 - replay_data.dones
-        if self.policy_correction:
-            replayed = self._model_step(obs, replay_data.actions)
-            # V_target of the real next states and of the model's two, in one forward pass
-            next_values, own_values, replayed_values = self._target_values(
-                torch.cat([replay_data.next_observations, own_next_obs, replayed[0]])
-            ).chunk(3)
-            correction = self._model_value(
-                own_rewards, own_continues, own_values
-            ) - self._model_value(replayed[1], replayed[2], replayed_values)
-            losses["policy_correction"].append(correction.abs().mean())
-            targets = rewards + continues * self.gamma * next_values + correction
+        if isinstance(replay_data, ValueReplaySamples):
+            # n-step returns (no demonstrations: their rewards are not summed in the buffer)
+            rewards, next_obs = replay_data.value_rewards, replay_data.value_next_observations
+            discounts = (1 - replay_data.value_dones) * replay_data.value_discounts
         else:
-            targets = rewards + continues * self.gamma * self._target_values(
-                replay_data.next_observations
-            )
-        return targets
+            next_obs = replay_data.next_observations
+            rewards = self.training_rewards(obs, next_obs, replay_data.rewards)
+            discounts = (1 - replay_data.dones) * self.gamma
+        losses["reward"].append(rewards.mean())
+        if not self.policy_correction:
+            return rewards + discounts * self._target_values(next_obs)
+        replayed = self._model_step(obs, replay_data.actions)
+        # V_target of the real next states and of the model's two, in one forward pass
+        next_values, own_values, replayed_values = self._target_values(
+            torch.cat([next_obs, own_next_obs, replayed[0]])
+        ).chunk(3)
+        correction = self._model_value(own_rewards, own_continues, own_values) - self._model_value(
+            replayed[1], replayed[2], replayed_values
+        )
+        losses["policy_correction"].append(correction.abs().mean())
+        return rewards + discounts * next_values + correction
 
     def _target_values(self, obs: torch.Tensor) -> torch.Tensor:
         """V_target(s), the smallest of its networks' values (TD3's clipped double learning)."""
@@ -768,9 +824,12 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     def _sample(self, batch_size: int) -> ReplayBufferSamples:
         data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
         # The buffer keeps the space's dtype (float64 for MuJoCo envs); the models are float32
-        return data._replace(
+        data = data._replace(
             observations=data.observations.float(), next_observations=data.next_observations.float()
         )
+        if isinstance(data, ValueReplaySamples):
+            data = data._replace(value_next_observations=data.value_next_observations.float())
+        return data
 
     def _update_normalization(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
         assert self._obs_rms is not None and self._delta_rms is not None
