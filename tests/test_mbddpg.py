@@ -2,6 +2,7 @@ import copy
 import io
 import json
 import math
+import warnings
 from collections import defaultdict
 
 import gymnasium as gym
@@ -9,12 +10,15 @@ import numpy as np
 import pytest
 import torch
 from helpers import rewrite_zip_member
+from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
+from torch.nn import functional as F
 
 import coachgan_envs  # noqa: F401  (registers Tennis2D-v0)
 from coachgan_sb3.coachgan import CoachGANStudent
 from coachgan_sb3.mbddpg import ModelBasedDDPG
+from coachgan_sb3.mbddpg.buffers import ValueNStepReplayBuffer, ValueReplaySamples
 
 TINY = dict(net_arch=[32, 32], model_net_arch=[32, 32])
 # With the adversarial stream on (off by default), so that every model network is built
@@ -296,12 +300,18 @@ def value_targets(model: ModelBasedDDPG, replay_data) -> torch.Tensor:
 
 @torch.no_grad()
 def targets_by_hand(model: ModelBasedDDPG, replay_data, correction: bool = True) -> torch.Tensor:
-    """r + gamma (1 - done) V_target(s'), with ``correction`` + Q(s, pi(s)) - Q(s, a), the
-    model's Q(s, a) = r(s, a) + gamma (1 - p_T) V_target(G(s, a)); V_target's first network."""
+    """r + gamma (1 - done) V_target(s') (n-step samples: their return and bootstrap), with
+    ``correction`` + Q(s, pi(s)) - Q(s, a), the model's Q(s, a) = r(s, a) + gamma (1 - p_T)
+    V_target(G(s, a)); V_target's first network."""
     obs, critic_target = replay_data.observations, model.critic_target
-    targets = replay_data.rewards + model.gamma * (1 - replay_data.dones) * critic_target(
-        replay_data.next_observations
-    )
+    if isinstance(replay_data, ValueReplaySamples):
+        targets = replay_data.value_rewards + replay_data.value_discounts * (
+            1 - replay_data.value_dones
+        ) * critic_target(replay_data.value_next_observations)
+    else:
+        targets = replay_data.rewards + model.gamma * (1 - replay_data.dones) * critic_target(
+            replay_data.next_observations
+        )
     if correction:
         targets += model.model_return(obs, model.actor(obs), critic_target)
         targets -= model.model_return(obs, replay_data.actions, critic_target)
@@ -352,6 +362,34 @@ def test_twin_critics_train_both_and_take_the_smaller_target():
     assert (value_targets(model, replay_data) < first - 9e3).all()
     # The actor follows the first network
     torch.testing.assert_close(model.critic(obs), model.critic.all_values(obs)[:, :1])
+
+
+def test_n_step_targets_sum_real_rewards_and_the_models_fit_one_step():
+    model = make_model("InvertedPendulum-v5", n_steps=3)  # short episodes: terminations in n
+    assert type(model.replay_buffer) is ValueNStepReplayBuffer
+    assert make_model().replay_buffer.__class__ is ReplayBuffer  # n_steps=1: SB3's own
+    model.learn(300)
+    replay_data = model._sample(256)
+    assert isinstance(replay_data, ValueReplaySamples)
+    assert replay_data.value_next_observations.dtype == torch.float32
+    torch.testing.assert_close(
+        value_targets(model, replay_data), targets_by_hand(model, replay_data)
+    )
+    # InvertedPendulum-v5 pays 1 a step, 0 for the fall: k rewards summed give 1 + gamma + ...
+    # + gamma^(k - 1), less the last where the pendulum fell; three, or fewer before a fall
+    summed = (torch.log(replay_data.value_discounts) / math.log(model.gamma)).round()
+    fell = replay_data.value_dones
+    torch.testing.assert_close(
+        replay_data.value_rewards,
+        (1 - model.gamma**summed) / (1 - model.gamma) - fell * model.gamma ** (summed - 1),
+    )
+    assert set(summed.flatten().tolist()) == {1.0, 2.0, 3.0}
+    assert fell.any() and (fell[summed == 3] == 0).any()
+    # G fits one-step changes of state: its loss is the one-step sample's
+    target = model.normalizer.delta(replay_data.next_observations - replay_data.observations)
+    with torch.no_grad():
+        predicted = model.dynamics(replay_data.observations, replay_data.actions)
+    assert F.mse_loss(predicted, target) < 0.5
 
 
 def test_adversarial_weight_zero_builds_no_transition_critic():
@@ -503,6 +541,24 @@ def test_twin_critics_are_saved_and_files_saved_before_them_load(tmp_path):
     assert same(model.policy.state_dict(), loaded.policy.state_dict())
 
 
+def test_n_step_models_are_saved_with_their_buffer(tmp_path):
+    model = make_model(n_steps=4)
+    model.learn(150)
+    model.save(tmp_path / "model.zip")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # SB3 warns of n_steps beside a custom buffer class
+        loaded = ModelBasedDDPG.load(tmp_path / "model.zip", env=make_vec_env("Pendulum-v1"))
+    assert loaded.n_steps == 4 and type(loaded.replay_buffer) is ValueNStepReplayBuffer
+    assert loaded.replay_buffer.n_steps == 4 and loaded.replay_buffer.gamma == model.gamma
+    loaded.load_replay_buffer(tmp_path / "buffer.pkl")
+    np.random.seed(0)  # noqa: NPY002  (SB3 buffers draw from the global generator)
+    expected = model._sample(16)
+    np.random.seed(0)  # noqa: NPY002
+    for name, value in loaded._sample(16)._asdict().items():
+        torch.testing.assert_close(value, getattr(expected, name), msg=name)
+
+
 def test_same_seed_same_weights():
     def trained(seed: int) -> dict[str, torch.Tensor]:
         noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
@@ -549,6 +605,17 @@ def test_same_seed_same_weights():
         ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
         ({"policy_correction": "yes"}, "policy_correction must be True or False"),
         ({"n_critics": 0}, "n_critics must be an integer >= 1"),
+        ({"n_steps": 0}, "n_steps must be an integer >= 1"),
+        ({"replay_buffer_class": NStepReplayBuffer}, "must not be an NStepReplayBuffer.*n_steps"),
+        (
+            {"n_steps": 3, "replay_buffer_class": ReplayBuffer},
+            "n_steps > 1 needs replay_buffer_class None or a ValueNStepReplayBuffer, got Repl",
+        ),
+        ({"n_steps": 3, "optimize_memory_usage": True}, "needs optimize_memory_usage=False"),
+        (
+            {"n_steps": 3, "demonstrations": np.zeros((10, 3))},
+            r"n_steps > 1 needs demonstrations=None",
+        ),
         ({"termination_model": 1}, "termination_model must be True or False, got 1"),
         ({"normalize_actor_input": None}, "normalize_actor_input must be True or False"),
         ({"demo_reward": "multiply"}, "demo_reward must be one of"),

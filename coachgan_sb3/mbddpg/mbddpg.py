@@ -149,15 +149,15 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
       gradient steps.)
     - L, with demonstrations: one WGAN-GP step, expert states against the batch's next states.
       (Every ``demo_train_freq`` gradient steps.)
-    - Critic: V(s) (``n_critics`` networks) regressed on r + gamma * (1 - done) * V_target(s')
-      on real transitions (with ``n_steps``, the n-step return) (so it values states under the replayed behaviour; the actor improves
-      on it one model step ahead). ``done`` excludes time-limit truncations, as in SB3
-      (``handle_timeout_termination=True`` in the replay buffer, the default; pass
-      ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
-      gets Q(s, pi(s)) - Q(s, a) from the model (see the parameter), so that V values the
-      current actor. On the reachers the uncorrected V is far from the actor's returns on the
-      states it visits (below them, or with 2 updates per env step far above them, the actor
-      then steering G to where V is wrong); corrected it follows them.
+    - Critic: V(s) (``n_critics`` networks) regressed on r + gamma * (1 - done) * V_target(s') on
+      real transitions (``n_steps``: the n-step return), so it values states under the replayed
+      behaviour; the actor improves on it one model step ahead. ``done`` excludes time-limit
+      truncations, as in SB3 (``handle_timeout_termination=True`` in the replay buffer, the default;
+      pass ``replay_buffer_kwargs`` to change it). With ``policy_correction=True`` the target also
+      gets Q(s, pi(s)) - Q(s, a) from the model (see the parameter), so that V values the current
+      actor. On the reachers the uncorrected V is far from the actor's returns on the states it
+      visits (below them, or with 2 updates per env step far above them, the actor then steering G
+      to where V is wrong); corrected it follows them.
     - Actor: maximises r(s, pi(s)) + gamma * (1 - p_T(s, pi(s))) * V(G(s, pi(s))), the gradient
       passing through G and r (whose parameters are frozen for this step), then V_target is
       polyak-updated.
@@ -235,24 +235,30 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             values the current actor rather than the mixture of past behaviours in the buffer,
             while the real reward and next state stay in the target (the model only prices the
             change of action).
-        n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning
-            at 2): each is regressed on the same targets, which read the smallest of
-            V_target's values; the actor follows the first. The actor seeks out the states
-            G(s, pi(s)) where V is too high, and the policy correction feeds those values back
-            into V's targets: on InvertedDoublePendulum-v5 one network ran away in six screened
-            runs (the critic's loss at 1e5-1e13 within a few thousand steps, the actor never
-            balancing), the normalised actor's seeds 0 and 3 among them; with two networks and
-            ``normalize_actor_input=True`` every seed of five balanced, and none of those 25
-            runs on the benchmark envs ran away. 1 by default: with the normalised actor the
-            median steps to the thresholds were lower than the defaults' on two envs, the same
-            on one and higher on two, at about 1.4x the time per env step
-            (``benchmarks/RESULTS.md``).
+        n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning at 2):
+            each is regressed on the same targets, which read the smallest of V_target's values; the
+            actor follows the first. The actor seeks out the states G(s, pi(s)) where V is too high,
+            and the policy correction feeds those values back into V's targets: on
+            InvertedDoublePendulum-v5 one network ran away in six screened runs (the critic's loss
+            at 1e5-1e13 within a few thousand steps, the actor never balancing), the normalised
+            actor's seeds 0 and 3 among them; with two networks and ``normalize_actor_input=True``
+            every seed of five balanced, and none of those 25 runs on the benchmark envs ran away.
+            With two networks and the raw actor seed 0 still ran away (the loss at 1e10 after 1779
+            steps, unbalanced at 15500). 1 by default: with the normalised actor the median steps to
+            the thresholds were lower than the defaults' on two envs, the same on one and higher on
+            two, at about 1.4x the time per env step (``benchmarks/RESULTS.md``).
         n_steps: rewards of real transitions V's targets sum before they bootstrap (an int
             >= 1; SB3's n-step returns): r_0 + ... + gamma^(n-1) r_(n-1) + gamma^n (1 - done)
             V_target(s_n), stopping early at the episode's end; G, r and the termination model
-            still fit one-step transitions, which the buffer gives from the same states. Values
-            propagate n times as far per update, but the later rewards are the replayed
-            behaviour's. Not with ``demonstrations``.
+            still fit one-step transitions, which the buffer gives from the same states
+            (:class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`). Values propagate n
+            steps per update, but the rewards after the first are those of the replayed actions
+            (the policy correction prices the first alone). With ``n_steps=3`` and
+            ``n_critics=2`` the median steps to Pendulum-v1's threshold fell from 2250 to 1500
+            and InvertedDoublePendulum-v5 balanced in 7000 and 7500 steps against 9500 and
+            10000, but Reacher-v5 took 26000 and 17000 against 8000 and 5000; with one network
+            V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1 by default. Not
+            with ``demonstrations``, whose reward the buffer does not sum.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with

@@ -6,20 +6,14 @@ this one.
     python benchmarks/results/mbddpg_defaults/critic_runaway/summary.py
 """
 
-import json
+import sys
 from pathlib import Path
 
-import numpy as np
+sys.path.insert(0, str(Path(__file__).parents[1]))
+from steps_table import DDPG, DEFAULTS, ENVS, listed, median, steps  # noqa: E402
 
 here = Path(__file__).parent
 defaults = here.parent
-ENVS = (
-    "Pendulum-v1",
-    "Reacher-v5",
-    "PlanarReacher-v0-3links",
-    "InvertedPendulum-v5",
-    "InvertedDoublePendulum-v5",
-)
 ARMS = {
     "twin critics, normalised actor": [
         here / "twin_normalized_actor",
@@ -27,23 +21,8 @@ ARMS = {
     ],
     "anchored correction": [here / "anchored"],
     "normalised actor": [defaults / "actor_normalization" / d for d in ("s01", "s234")],
-    "defaults": [defaults / "default_s01_at_3ff6bc0", defaults / "default_s234"],
+    "defaults": DEFAULTS,
 }
-DDPG = [defaults / "adversarial_s01_at_3ff6bc0", defaults / "default_s234"]
-
-
-def steps(folders: list[Path], env: str, algo: str = "ModelBasedDDPG") -> list:
-    """Steps to the threshold per seed 0-4 (None: never), from the folders that ran ``env``."""
-    out = []
-    for folder in folders:
-        results = json.loads((folder / "results.json").read_text())
-        if env in results:
-            out += results[env][algo]["steps_to_threshold"]
-    return out
-
-
-def median(values: list) -> float:
-    return float(np.median([np.inf if v is None else v for v in values]))
 
 
 print("| env | " + " | ".join(f"{arm}, seeds 0-4 | median" for arm in ARMS) + " | DDPG median |")
@@ -52,5 +31,5 @@ for env in ENVS:
     cells = []
     for folders in ARMS.values():
         values = steps(folders, env)
-        cells += [", ".join(str(v or "never") for v in values), f"{median(values):.0f}"]
+        cells += [listed(values), f"{median(values):.0f}"]
     print(f"| {env} | " + " | ".join(cells) + f" | {median(steps(DDPG, env, 'DDPG')):.0f} |")
