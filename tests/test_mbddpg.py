@@ -368,6 +368,9 @@ def test_n_step_targets_sum_real_rewards_and_the_models_fit_one_step():
     model = make_model("InvertedPendulum-v5", n_steps=3)  # short episodes: terminations in n
     assert type(model.replay_buffer) is ValueNStepReplayBuffer
     assert make_model().replay_buffer.__class__ is ReplayBuffer  # n_steps=1: SB3's own
+    # A buffer class passed in sums the algorithm's n_steps (here 1: the one-step targets)
+    passed = make_model(replay_buffer_class=ValueNStepReplayBuffer, gamma=0.9).replay_buffer
+    assert (passed.n_steps, passed.gamma) == (1, 0.9)
     model.learn(300)
     replay_data = model._sample(256)
     assert isinstance(replay_data, ValueReplaySamples)

@@ -209,8 +209,9 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         action_noise: the action noise type (None by default), this can help for hard
             exploration problems. Cf. ``common.noise`` for the different action noise types.
         replay_buffer_class: replay buffer class to use. If ``None``, SB3's ``ReplayBuffer``
-            (with ``n_steps > 1``, :class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`).
-            SB3's ``NStepReplayBuffer`` is refused: G and r model one-step transitions.
+            (with ``n_steps > 1``, :class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`,
+            which gets the algorithm's ``n_steps`` and ``gamma``, also when passed here). SB3's
+            ``NStepReplayBuffer`` is refused: G and r model one-step transitions.
         replay_buffer_kwargs: keyword arguments to pass to the replay buffer on creation,
             e.g. ``{"handle_timeout_termination": False}`` to treat truncations as terminations.
         optimize_memory_usage: enable a memory efficient variant of the replay buffer at a cost
@@ -533,7 +534,11 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
     def _setup_model(self) -> None:
         if self.n_steps > 1 and self.replay_buffer_class is None:
             self.replay_buffer_class = ValueNStepReplayBuffer
-            # A copy: the caller's dict may serve another algorithm
+        if self.replay_buffer_class is not None and issubclass(
+            self.replay_buffer_class, ValueNStepReplayBuffer
+        ):
+            # The algorithm's n_steps and gamma, also for a buffer class passed in; a copy: the
+            # caller's dict may serve another algorithm
             self.replay_buffer_kwargs = {
                 **self.replay_buffer_kwargs,
                 "n_steps": self.n_steps,
