@@ -20,6 +20,12 @@ RUNS = [
     ("set", "Pendulum-v1", '{"n_steps": 3, "n_critics": 2}', (0, 1, 2, 3, 4)),
     ("set", "Reacher-v5", '{"n_steps": 3, "n_critics": 2}', (0, 1)),
     ("screens/reacher_n3_one_network", "Reacher-v5", '{"n_steps": 3}', (0, 1)),
+    (
+        "screens/reacher_n3_twin_normalized_actor",
+        "Reacher-v5",
+        '{"n_steps": 3, "n_critics": 2, "normalize_actor_input": true}',
+        (0, 1),
+    ),
     ("screens/n3_one_network", "InvertedDoublePendulum-v5", '{"n_steps": 3}', (0, 1)),
     (
         "screens/n3_one_network_no_correction",
