@@ -1,6 +1,7 @@
 """What the studies' ``summary.py`` scripts in the folders below share: the benchmark envs, the
 defaults' and DDPG's runs, and steps to the threshold read from a sweep's ``results.json``."""
 
+import csv
 import json
 from pathlib import Path
 
@@ -51,3 +52,13 @@ def median(values: list) -> float:
 
 def listed(values: list) -> str:
     return ", ".join(str(v or "never") for v in values)
+
+
+def stopped(folder: Path, env: str, seed: int) -> str:
+    """A stopped run's last env step and best evaluation, from its ``progress.csv``."""
+    path = folder / "logs" / env / "ModelBasedDDPG" / f"seed{seed}" / "progress.csv"
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    last = max(int(float(r["time/total_timesteps"])) for r in rows if r["time/total_timesteps"])
+    best = max(float(r["eval/mean_reward"]) for r in rows if r.get("eval/mean_reward"))
+    return f"stopped at {last} (best {best:.4g})"

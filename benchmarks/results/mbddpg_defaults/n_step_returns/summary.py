@@ -6,12 +6,11 @@ the screens of seeds 0 and 1 (``screens/``; a run that ran away or stalled was s
     python benchmarks/results/mbddpg_defaults/n_step_returns/summary.py
 """
 
-import csv
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps  # noqa: E402
+from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps, stopped  # noqa: E402
 
 here = Path(__file__).parent
 #: (folder, env, ``--mbddpg-kwargs``, seeds); the reward_reads_next_obs runs with
@@ -49,16 +48,6 @@ RUNS = [
         (0, 1),
     ),
 ]
-
-
-def stopped(folder: Path, env: str, seed: int) -> str:
-    """A stopped run's last env step and best evaluation, from its ``progress.csv``."""
-    path = folder / "logs" / env / "ModelBasedDDPG" / f"seed{seed}" / "progress.csv"
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    last = max(int(float(r["time/total_timesteps"])) for r in rows if r["time/total_timesteps"])
-    best = max(float(r["eval/mean_reward"]) for r in rows if r.get("eval/mean_reward"))
-    return f"stopped at {last} (best {best:.4g})"
 
 
 print("| env | settings | steps to threshold, per seed | defaults, the same seeds | DDPG median |")
