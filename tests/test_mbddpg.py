@@ -301,7 +301,8 @@ def value_targets(model: ModelBasedDDPG, replay_data) -> torch.Tensor:
 def targets_by_hand(model: ModelBasedDDPG, replay_data, correction: bool = True) -> torch.Tensor:
     """r + gamma (1 - done) V_target(s') (n-step samples: their return and bootstrap), with
     ``correction`` + Q(s, pi(s)) - Q(s, a), the model's Q(s, a) = r(s, a) + gamma (1 - p_T)
-    V_target(G(s, a)); V_target's first network."""
+    V_target(G(s, a)) (n-step samples: + gamma^k the same at each later step summed);
+    V_target's first network."""
     obs, critic_target = replay_data.observations, model.critic_target
     if isinstance(replay_data, ValueReplaySamples):
         targets = replay_data.value_rewards + replay_data.value_discounts * (
@@ -314,6 +315,12 @@ def targets_by_hand(model: ModelBasedDDPG, replay_data, correction: bool = True)
     if correction:
         targets += model.model_return(obs, model.actor(obs), critic_target)
         targets -= model.model_return(obs, replay_data.actions, critic_target)
+        if isinstance(replay_data, ValueReplaySamples):  # and at each later step summed
+            for k, weights in enumerate(replay_data.value_weights.T):
+                s_k, a_k = replay_data.value_observations[:, k], replay_data.value_actions[:, k]
+                later = model.model_return(s_k, model.actor(s_k), critic_target)
+                later -= model.model_return(s_k, a_k, critic_target)
+                targets += weights[:, None] * later
     return targets
 
 
@@ -387,6 +394,22 @@ def test_n_step_targets_sum_the_real_rewards():
     )
     assert set(summed.flatten().tolist()) == {1.0, 2.0, 3.0}
     assert fell.any() and (fell[summed == 3] == 0).any()
+    # The later steps' corrections count: without them the targets differ
+    first_only = replay_data._replace(value_weights=torch.zeros_like(replay_data.value_weights))
+    later = value_targets(model, replay_data) - value_targets(model, first_only)
+    assert (later[summed > 1].abs() > 1e-4).float().mean() > 0.5
+    torch.testing.assert_close(later[summed == 1], torch.zeros_like(later[summed == 1]))
+    # Nothing to correct where the buffer holds the actor's own actions at every step
+    with torch.no_grad():
+        own_replay = replay_data._replace(
+            actions=model.actor(replay_data.observations),
+            value_actions=model.actor(replay_data.value_observations.flatten(0, 1)).view(
+                replay_data.value_actions.shape
+            ),
+        )
+    plain = copy.deepcopy(model)
+    plain.policy_correction = False
+    torch.testing.assert_close(value_targets(model, own_replay), value_targets(plain, own_replay))
 
 
 def test_adversarial_weight_zero_builds_no_transition_critic():

@@ -10,8 +10,9 @@ SPACES = spaces.Box(-np.inf, np.inf, (1,)), spaces.Box(-1.0, 1.0, (1,))
 
 
 def fill(buffer: ReplayBuffer, steps: int, ends: dict[int, str] | None = None) -> None:
-    """Transitions t = 0, 1, ...: observation t, next observation t + 0.5, reward t + 1 (env e
-    adds 100 e to each); ``ends[t]`` is ``"terminated"`` or ``"truncated"``."""
+    """Transitions t = 0, 1, ...: observation t, next observation t + 0.5, action t / 8, reward
+    t + 1 (env e adds 100 e to the observations and rewards); ``ends[t]`` is ``"terminated"`` or
+    ``"truncated"``."""
     ends = ends or {}
     offsets = 100.0 * np.arange(buffer.n_envs)
     for t in range(steps):
@@ -19,7 +20,7 @@ def fill(buffer: ReplayBuffer, steps: int, ends: dict[int, str] | None = None) -
         buffer.add(
             (t + offsets)[:, None],
             (t + 0.5 + offsets)[:, None],
-            np.zeros((buffer.n_envs, 1)),
+            np.full((buffer.n_envs, 1), t / 8),
             t + 1.0 + offsets,
             np.full(buffer.n_envs, end is not None),
             [{"TimeLimit.truncated": end == "truncated"}] * buffer.n_envs,
@@ -27,7 +28,8 @@ def fill(buffer: ReplayBuffer, steps: int, ends: dict[int, str] | None = None) -
 
 
 def columns(samples) -> dict[str, list[float]]:
-    return {name: getattr(samples, name).flatten().tolist() for name in samples._fields[3:]}
+    """The one-step fields from ``dones`` on and the return's, by row."""
+    return {name: getattr(samples, name).flatten().tolist() for name in samples._fields[3:9]}
 
 
 def test_returns_stop_at_terminations_truncations_and_the_newest_transition():
@@ -45,6 +47,14 @@ def test_returns_stop_at_terminations_truncations_and_the_newest_transition():
         "value_dones": [1, 1, 1, 0, 0, 0, 0],
         "value_discounts": [0.125, 0.25, 0.5, 0.25, 0.5, 0.25, 0.5],
     }
+    # The later steps the returns sum, t + 1 and t + 2, each with its discount and replayed action
+    weights = samples.value_weights
+    assert weights.tolist() == [[0.5, 0.25], [0.5, 0], [0, 0], [0.5, 0], [0, 0], [0.5, 0], [0, 0]]
+    later = torch.arange(7.0)[:, None] + torch.tensor([1.0, 2.0])
+    summed = weights > 0
+    assert samples.value_observations.shape == samples.value_actions.shape == (7, 2, 1)
+    assert samples.value_observations[..., 0][summed].tolist() == later[summed].tolist()
+    assert samples.value_actions[..., 0][summed].tolist() == (later[summed] / 8).tolist()
 
 
 def test_returns_never_run_from_the_newest_into_the_oldest_transitions():
@@ -59,6 +69,7 @@ def test_returns_never_run_from_the_newest_into_the_oldest_transitions():
         4 + 5 / 2 + 6 / 4,
     ]
     assert samples.value_next_observations.flatten().tolist() == [5.5, 5.5, 4.5, 5.5]
+    assert samples.value_weights.tolist() == [[0.5, 0], [0, 0], [0.5, 0.25], [0.5, 0.25]]
 
 
 def test_one_step_fields_are_the_replay_buffers_and_one_env_gives_each_row():

@@ -17,7 +17,12 @@ class ValueReplaySamples(NamedTuple):
       end (termination or time limit) or the newest transition, whichever comes first;
     - ``value_next_observations``: the observation after the last reward summed;
     - ``value_dones``: 1 where that last transition truly ended the episode (no bootstrap);
-    - ``value_discounts``: gamma to the number of rewards summed (the bootstrap's discount).
+    - ``value_discounts``: gamma to the number of rewards summed (the bootstrap's discount);
+    - ``value_observations``, ``value_actions``: shape ``(batch, n - 1, dim)``, the states and
+      replayed actions of the return's later steps, k = 1, ..., n - 1 (the critic's policy
+      correction prices each);
+    - ``value_weights``: shape ``(batch, n - 1)``, gamma^k where step k's reward is summed, else 0
+      (the return ended before it; its state and action there are meaningless).
     """
 
     observations: torch.Tensor
@@ -29,6 +34,9 @@ class ValueReplaySamples(NamedTuple):
     value_next_observations: torch.Tensor
     value_dones: torch.Tensor
     value_discounts: torch.Tensor
+    value_observations: torch.Tensor
+    value_actions: torch.Tensor
+    value_weights: torch.Tensor
 
 
 class ValueNStepReplayBuffer(ReplayBuffer):
@@ -80,5 +88,9 @@ class ValueNStepReplayBuffer(ReplayBuffer):
             self._normalize_obs(self.next_observations[final, env_indices], env),
             true_dones(final),
             (self.gamma ** (last[:, None] + 1.0)).astype(np.float32),
+            # The later steps' states, replayed actions and discounts (0 past the return's end)
+            self._normalize_obs(self.observations[steps[:, 1:], in_env], env),
+            self.actions[steps[:, 1:], in_env],
+            (discounts * summed)[:, 1:].astype(np.float32),
         )
         return ValueReplaySamples(*map(self.to_torch, data))

@@ -235,7 +235,7 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) * V_target(G(s, a)). V then
             values the current actor rather than the mixture of past behaviours in the buffer,
             while the real reward and next state stay in the target (the model only prices the
-            change of action).
+            change of action); with ``n_steps > 1`` at each step the return sums.
         n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning at 2):
             each is regressed on the same targets, which read the smallest of V_target's values; the
             actor follows the first. The actor seeks out the states G(s, pi(s)) where V is too high,
@@ -253,13 +253,19 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             V_target(s_n), stopping early at the episode's end; G, r and the termination model
             still fit one-step transitions, which the buffer gives from the same states
             (:class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`). Values propagate n
-            steps per update, but the rewards after the first are those of the replayed actions
-            (the policy correction prices the first alone). With ``n_steps=3`` and
-            ``n_critics=2`` the median steps to Pendulum-v1's threshold fell from 2250 to 1500
-            and InvertedDoublePendulum-v5 balanced in 7000 and 7500 steps against 9500 and
-            10000, but Reacher-v5 took 26000 and 17000 against 8000 and 5000; with one network
-            V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1 by default. Not
-            with ``demonstrations``, whose reward the buffer does not sum.
+            steps per update. The later rewards are those of the replayed actions: with
+            ``policy_correction`` each summed step k adds gamma^k (Q(s_k, pi(s_k)) - Q(s_k,
+            a_k)) from the model (the off-policy correction of Harutyunyan et al.'s Q(lambda),
+            2016), so that the return values the current actor, at n - 1 more model steps and
+            V_target passes per sample (``n_steps=3``: about 1.6-1.9x DDPG's time per env step,
+            against the defaults' 1.2-1.3x). With ``n_steps=3, n_critics=2`` Pendulum-v1 reached
+            its threshold in 1000 and 1250 steps (the defaults: 2250, 2250) and Reacher-v5 in
+            4000 and 5000 (8000, 5000; correcting the first action alone, 26000 and 17000);
+            InvertedDoublePendulum-v5 balanced in 6500, 5500 and 7000 steps on seeds 0, 1 and 3
+            (9500, 10000, 8500), but on seeds 2 and 4 the actor stuck at its bounds (as with the
+            first action's correction alone on seed 4); with one network V ran away on the double
+            pendulum (``benchmarks/RESULTS.md``). 1 by default. Not with ``demonstrations``,
+            whose reward the buffer does not sum.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with
@@ -670,15 +676,27 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         if not self.policy_correction:
             return rewards + discounts * self._target_values(next_obs)
         replayed = self._model_step(obs, replay_data.actions)
-        # V_target of the real next states and of the model's two, in one forward pass
-        next_values, own_values, replayed_values = self._target_values(
-            torch.cat([next_obs, own_next_obs, replayed[0]])
-        ).chunk(3)
-        correction = self._model_value(own_rewards, own_continues, own_values) - self._model_value(
-            replayed[1], replayed[2], replayed_values
+        states = [next_obs, own_next_obs, replayed[0]]
+        n_step = isinstance(replay_data, ValueReplaySamples)
+        if n_step:
+            # The return's later replayed actions are priced too, each at its state
+            later_obs = replay_data.value_observations.flatten(0, 1)
+            later_own = self._model_step(later_obs, self.actor(later_obs))
+            later_replayed = self._model_step(later_obs, replay_data.value_actions.flatten(0, 1))
+            states += [later_own[0], later_replayed[0]]
+        # V_target of the real next states and of the model's, in one forward pass
+        values = self._target_values(torch.cat(states)).split([len(x) for x in states])
+        correction = self._model_value(own_rewards, own_continues, values[1]) - self._model_value(
+            replayed[1], replayed[2], values[2]
         )
         losses["policy_correction"].append(correction.abs().mean())
-        return rewards + discounts * next_values + correction
+        if n_step:
+            later = self._model_value(later_own[1], later_own[2], values[3]) - self._model_value(
+                later_replayed[1], later_replayed[2], values[4]
+            )
+            weights = replay_data.value_weights  # gamma^k, 0 past the return's end
+            correction = correction + (later.view(weights.shape) * weights).sum(1, keepdim=True)
+        return rewards + discounts * values[0] + correction
 
     def _target_values(self, obs: torch.Tensor) -> torch.Tensor:
         """V_target(s), the smallest of its networks' values (TD3's clipped double learning)."""
@@ -839,7 +857,10 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             observations=data.observations.float(), next_observations=data.next_observations.float()
         )
         if isinstance(data, ValueReplaySamples):
-            data = data._replace(value_next_observations=data.value_next_observations.float())
+            data = data._replace(
+                value_next_observations=data.value_next_observations.float(),
+                value_observations=data.value_observations.float(),
+            )
         return data
 
     def _update_normalization(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
