@@ -258,14 +258,15 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             a_k)) from the model (the off-policy correction of Harutyunyan et al.'s Q(lambda),
             2016), so that the return values the current actor, at n - 1 more model steps and
             V_target passes per sample (``n_steps=3``: about 1.6-1.9x DDPG's time per env step,
-            against the defaults' 1.2-1.3x). With ``n_steps=3, n_critics=2`` Pendulum-v1 reached
-            its threshold in 1000 and 1250 steps (the defaults: 2250, 2250) and Reacher-v5 in
-            4000 and 5000 (8000, 5000; correcting the first action alone, 26000 and 17000);
+            2.1-2.7x with ``n_critics=2``, against the defaults' 1.2-1.3x). With ``n_steps=3,
+            n_critics=2`` the median steps of five seeds to the threshold were 1250 on
+            Pendulum-v1 and 4000 on Reacher-v5 (the defaults: 2250 and 5000; correcting the
+            first action alone, Reacher-v5's seeds 0 and 1 took 26000 and 17000);
             InvertedDoublePendulum-v5 balanced in 6500, 5500 and 7000 steps on seeds 0, 1 and 3
-            (9500, 10000, 8500), but on seeds 2 and 4 the actor stuck at its bounds (as with the
-            first action's correction alone on seed 4); with one network V ran away on the double
-            pendulum (``benchmarks/RESULTS.md``). 1 by default. Not with ``demonstrations``,
-            whose reward the buffer does not sum.
+            (the defaults: 9500, 10000, 8500), but on seeds 2 and 4 the actor stuck at its bounds
+            (seed 4 also with the first action's correction alone); with one network, or with
+            ``n_steps=5``, V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1 by
+            default. Not with ``demonstrations``, whose reward the buffer does not sum.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with
