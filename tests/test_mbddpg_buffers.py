@@ -90,6 +90,9 @@ def test_one_step_fields_are_the_replay_buffers_and_one_env_gives_each_row():
     # Two rewards of the same env: (t + 1) + (t + 2), plus 100 each
     torch.testing.assert_close(samples.value_rewards, 2 * t + 3 + 200 * env)
     torch.testing.assert_close(samples.value_next_observations, t + 1.5 + 100 * env)
+    # The second step's state and action, of the same env
+    torch.testing.assert_close(samples.value_observations[..., 0], t + 1 + 100 * env)
+    torch.testing.assert_close(samples.value_actions[..., 0], (t + 1) / 8)
 
 
 def test_memory_optimised_storage_is_refused():

@@ -235,7 +235,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             model's Q(s, a) = r(s, a) + gamma * (1 - p_T(s, a)) * V_target(G(s, a)). V then
             values the current actor rather than the mixture of past behaviours in the buffer,
             while the real reward and next state stay in the target (the model only prices the
-            change of action); with ``n_steps > 1`` at each step the return sums.
+            change of action); with ``n_steps > 1``, at each step the return sums (see
+            ``n_steps``).
         n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning at 2):
             each is regressed on the same targets, which read the smallest of V_target's values; the
             actor follows the first. The actor seeks out the states G(s, pi(s)) where V is too high,
