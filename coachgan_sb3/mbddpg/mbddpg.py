@@ -265,9 +265,11 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             first action alone, Reacher-v5's seeds 0 and 1 took 26000 and 17000);
             InvertedDoublePendulum-v5 balanced in 6500, 5500 and 7000 steps on seeds 0, 1 and 3
             (the defaults: 9500, 10000, 8500), but on seeds 2 and 4 the actor stuck at its bounds
-            (seed 4 also with the first action's correction alone); with one network, or with
-            ``n_steps=5``, V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1 by
-            default. Not with ``demonstrations``, whose reward the buffer does not sum.
+            (seed 4 also with the first action's correction alone), and with
+            ``normalize_actor_input=True`` too every seed of five balanced (8000, 9000, 6500,
+            4500, 5000; Reacher-v5's seeds 0, 1, 3 took 4000, 5000, 4000); with one network, or
+            with ``n_steps=5``, V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1
+            by default. Not with ``demonstrations``, whose reward the buffer does not sum.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with

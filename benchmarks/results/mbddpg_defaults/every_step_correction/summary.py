@@ -19,6 +19,7 @@ from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps, stoppe
 here = Path(__file__).parent / "screens"
 n_step = Path(__file__).parents[1] / "n_step_returns"
 TWIN = '{"n_steps": 3, "n_critics": 2}'
+NORMALIZED = '{"n_steps": 3, "n_critics": 2, "normalize_actor_input": true}'
 #: (folder, env, settings beside the every-step correction, seeds)
 RUNS = [
     ("twin_pend", "Pendulum-v1", TWIN, (0, 1)),
@@ -29,6 +30,9 @@ RUNS = [
     ("twin_more", "InvertedPendulum-v5", TWIN, (0, 1)),
     ("twin", "InvertedDoublePendulum-v5", TWIN, (0, 1, 2, 3)),
     ("twin_idp4", "InvertedDoublePendulum-v5", TWIN, (4,)),
+    ("twin_norm2", "Reacher-v5", NORMALIZED, (0, 1, 3)),
+    ("twin_norm2", "InvertedDoublePendulum-v5", NORMALIZED, (0, 1, 3)),
+    ("twin_norm", "InvertedDoublePendulum-v5", NORMALIZED, (2, 4)),
     (
         "twin_penalty",
         "InvertedDoublePendulum-v5",
@@ -38,14 +42,15 @@ RUNS = [
     ("twin_n5", "InvertedDoublePendulum-v5", '{"n_steps": 5, "n_critics": 2}', (0, 1)),
     ("one", "InvertedDoublePendulum-v5", '{"n_steps": 3}', (0, 1)),
 ]
-#: The first action's correction alone with ``TWIN``, per env: (folder, its seeds)
+#: The first action's correction alone with the same settings: (settings, env) -> (folder, seeds)
 FIRST_ONLY = {
-    "Pendulum-v1": [(n_step / "set", (0, 1, 2, 3, 4))],
-    "Reacher-v5": [(n_step / "set", (0, 1, 2, 3))],
-    "InvertedDoublePendulum-v5": [
+    (TWIN, "Pendulum-v1"): [(n_step / "set", (0, 1, 2, 3, 4))],
+    (TWIN, "Reacher-v5"): [(n_step / "set", (0, 1, 2, 3))],
+    (TWIN, "InvertedDoublePendulum-v5"): [
         (n_step / "screens" / "n3_twin", (0, 1)),
         (here / "first_idp", (2, 4)),
     ],
+    (NORMALIZED, "Reacher-v5"): [(n_step / "screens" / "reacher_n3_twin_normalized_actor", (0, 1))],
 }
 
 
@@ -54,9 +59,9 @@ def outcome(folder: Path, env: str, seeds: tuple[int, ...]) -> list:
     return [stopped(folder, env, s) if v == "stopped" else v for s, v in found]
 
 
-def first_only(env: str, seeds: tuple[int, ...]) -> list:
+def first_only(kwargs: str, env: str, seeds: tuple[int, ...]) -> list:
     by_seed = {}
-    for folder, ran in FIRST_ONLY.get(env, []):
+    for folder, ran in FIRST_ONLY.get((kwargs, env), []):
         by_seed.update(zip(ran, outcome(folder, env, ran), strict=True))
     return [by_seed.get(s, "not run") for s in seeds]
 
@@ -82,7 +87,7 @@ for folder, env, kwargs, seeds in RUNS:
     if not (here / folder / "logs" / env).exists():
         continue
     defaults = [steps(DEFAULTS, env)[seed] for seed in seeds]
-    first = first_only(env, seeds) if kwargs == TWIN else ["not run"] * len(seeds)
+    first = first_only(kwargs, env, seeds)
     mine = outcome(here / folder, env, seeds)
     print(
         f"| {env} | seeds {', '.join(map(str, seeds))}, `{kwargs}` | {listed(mine)} "
