@@ -84,8 +84,6 @@ print(
 )
 print("| --- | --- | --- | --- | --- | ---: | --- |")
 for folder, env, kwargs, seeds in RUNS:
-    if not (here / folder / "logs" / env).exists():
-        continue
     defaults = [steps(DEFAULTS, env)[seed] for seed in seeds]
     first = first_only(kwargs, env, seeds)
     mine = outcome(here / folder, env, seeds)
