@@ -238,38 +238,28 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             change of action); with ``n_steps > 1``, at each step the return sums (see
             ``n_steps``).
         n_critics: how many value networks V is (an int >= 1; TD3's clipped double learning at 2):
-            each is regressed on the same targets, which read the smallest of V_target's values; the
-            actor follows the first. The actor seeks out the states G(s, pi(s)) where V is too high,
-            and the policy correction feeds those values back into V's targets: on
-            InvertedDoublePendulum-v5 one network ran away in six screened runs (the critic's loss
-            at 1e5-1e13 within a few thousand steps, the actor never balancing), the normalised
-            actor's seeds 0 and 3 among them; with two networks and ``normalize_actor_input=True``
-            every seed of five balanced, and none of those 25 runs on the benchmark envs ran away.
-            With two networks and the raw actor seed 0 still ran away (the loss at 1e10 after 1779
-            steps, unbalanced at 15500). 1 by default: with the normalised actor the median steps to
-            the thresholds were lower than the defaults' on two envs, the same on one and higher on
-            two, at about 1.4x the time per env step (``benchmarks/RESULTS.md``).
+            each is regressed on the same targets, which read the smallest of V_target's values;
+            the actor follows the first. The actor seeks the states G(s, pi(s)) where V is too
+            high and the policy correction feeds those values back into V's targets, which can
+            run V away (``train/critic_loss`` growing by orders of magnitude, seen on
+            InvertedDoublePendulum-v5); two networks held it there with
+            ``normalize_actor_input=True``. 1 by default: across the benchmark envs two were not
+            a general win, at about 1.4x the time per env step (``benchmarks/RESULTS.md``).
         n_steps: rewards of real transitions V's targets sum before they bootstrap (an int
             >= 1; SB3's n-step returns): r_0 + ... + gamma^(n-1) r_(n-1) + gamma^n (1 - done)
             V_target(s_n), stopping early at the episode's end; G, r and the termination model
             still fit one-step transitions, which the buffer gives from the same states
-            (:class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`). Values propagate n
-            steps per update. The later rewards are those of the replayed actions: with
-            ``policy_correction`` each summed step k adds gamma^k (Q(s_k, pi(s_k)) - Q(s_k,
-            a_k)) from the model (the off-policy correction of Harutyunyan et al.'s Q(lambda),
-            2016), so that the return values the current actor, at n - 1 more model steps and
-            V_target passes per sample (``n_steps=3``: about 1.6-1.9x DDPG's time per env step,
-            2.1-2.7x with ``n_critics=2``, against the defaults' 1.2-1.3x). With ``n_steps=3,
-            n_critics=2`` the median steps of five seeds to the threshold were 1250 on
-            Pendulum-v1 and 4000 on Reacher-v5 (the defaults: 2250 and 5000; correcting the
-            first action alone, Reacher-v5's seeds 0 and 1 took 26000 and 17000);
-            InvertedDoublePendulum-v5 balanced in 6500, 5500 and 7000 steps on seeds 0, 1 and 3
-            (the defaults: 9500, 10000, 8500), but on seeds 2 and 4 the actor stuck at its bounds
-            (seed 4 also with the first action's correction alone), and with
-            ``normalize_actor_input=True`` too every seed of five balanced (8000, 9000, 6500,
-            4500, 5000; Reacher-v5's seeds 0, 1, 3 took 4000, 5000, 4000); with one network, or
-            with ``n_steps=5``, V ran away on the double pendulum (``benchmarks/RESULTS.md``). 1
-            by default. Not with ``demonstrations``, whose reward the buffer does not sum.
+            (:class:`~coachgan_sb3.mbddpg.buffers.ValueNStepReplayBuffer`). The later rewards are
+            the replayed actions': with ``policy_correction`` each summed step k adds gamma^k
+            (Q(s_k, pi(s_k)) - Q(s_k, a_k)) from the model (the off-policy correction of
+            Harutyunyan et al.'s Q(lambda), 2016), so that the return values the current actor.
+            1 by default: ``n_steps=3`` with ``n_critics=2`` took fewer median env steps to the
+            thresholds (Pendulum-v1 1250 against 2250, Reacher-v5 4000 against 5000; with
+            ``normalize_actor_input=True`` too, every InvertedDoublePendulum-v5 seed of five
+            balanced, median 6500 against 10000) but about 2.1-2.7x DDPG's time per env step,
+            against the defaults' 1.2-1.3x; with one network, or ``n_steps=5``, V ran away on the
+            double pendulum (``benchmarks/RESULTS.md``). Not with ``demonstrations``, whose
+            reward the buffer does not sum.
         termination_model: whether the reward model also predicts termination and the model's
             return stops at predicted terminal states (see "Terminal states" above); True or
             False. It learns from the replay buffer's ``dones``: with
@@ -280,26 +270,18 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             squared excess of its pre-``tanh`` outputs over 2.5 (an action within 1.3% of its
             half range from a bound; :func:`~coachgan_sb3.nn.saturation_penalty`); exactly 0
             while the actor stays inside. An actor that the model's gradient pushes far into
-            ``tanh``'s flat tail gets almost no gradient back and can stay at the bounds for
-            good: on Hopper-v5 one seed of four never learnt (a return of 38 in 30000 steps),
-            and learnt with the penalty at 1. Off (0) by default because across the benchmark
-            envs it did not pay: at 1 the median steps to the threshold were the same on
-            Pendulum-v1, 5500 against 3500 on InvertedPendulum-v5, and 9500 against 10000 on
-            InvertedDoublePendulum-v5 with one seed of five at 35500 (``benchmarks/RESULTS.md``).
+            ``tanh``'s flat tail gets almost no gradient back and can stay at its bounds for good
+            (one Hopper-v5 seed of four; it learnt with the penalty at 1). Off (0) by default:
+            across the benchmark envs it did not pay (``benchmarks/RESULTS.md``).
             ``train/actor_saturated`` logs the share of pre-``tanh`` outputs past 2.5 either way.
         normalize_actor_input: whether the actor reads the observation standardised by the
             replay buffer's running statistics, as V, G and r do (True or False). On raw
             observations an offset or a wide spread is a large input that can push the actor's
-            output into ``tanh``'s flat tail for good: beside a constant observation of 5 the
-            actor stayed at its bound on two seeds of four, and on none normalised. Off by
-            default because across the benchmark envs (five seeds each) the gain is not
-            general: fewer median steps to the threshold on Reacher-v5, the 3-link reacher and
-            InvertedPendulum-v5 (4000, 5000 and 3000 against 5000, 6000 and 3500), the same on
-            Pendulum-v1 (2250), but on InvertedDoublePendulum-v5 two seeds of five never
-            reached it in 40000 steps, their critic running away (with ``n_critics=2`` all
-            five did); on Hopper-v5 one seed of four still stuck at its bounds, another than
-            on raw observations (``benchmarks/RESULTS.md``). ``False``: SB3's TD3 actor on
-            raw observations.
+            output into ``tanh``'s flat tail for good (beside a constant observation of 5 the
+            actor stayed at its bound on two seeds of four, and on none normalised). Off by
+            default, SB3's TD3 actor on raw observations: across the benchmark envs the gain was
+            not general (fewer steps on three, two double-pendulum seeds of five lost with one
+            value network; ``benchmarks/RESULTS.md``).
         transition_critic_steps: D_m updates per model update (WGAN-GP's several critic
             steps), an int >= 1.
         gradient_penalty_weight: WGAN-GP gradient penalty coefficient (lambda) of D_m and L,
