@@ -31,16 +31,17 @@ def steps(folders: list[Path], env: str, algo: str = "ModelBasedDDPG") -> list:
     return out
 
 
-def run_steps(folder: Path, env: str, seeds: tuple[int, ...], algo: str = "ModelBasedDDPG") -> list:
-    """Steps to the threshold per seed from a sweep's ``runs/`` (a stopped sweep writes no
-    ``results.json``): None where the run never reached it, ``"stopped"`` where it did not end."""
+def run_steps(folder: Path, env: str, seeds: tuple[int, ...]) -> list:
+    """ModelBasedDDPG's steps to the threshold per seed from a sweep's ``runs/`` (a stopped sweep
+    writes no ``results.json``): None where the run never reached it, and where it did not end,
+    its last env step and best evaluation (``stopped at ... (best ...)``)."""
     out = []
     for seed in seeds:
-        path = folder / "runs" / env / algo / f"seed{seed}.json"
+        path = folder / "runs" / env / "ModelBasedDDPG" / f"seed{seed}.json"
         out.append(
             json.loads(path.read_text())["result"]["steps_to_threshold"]
             if path.exists()
-            else "stopped"
+            else stopped(folder, env, seed)
         )
     return out
 
@@ -54,11 +55,16 @@ def listed(values: list) -> str:
     return ", ".join(str(v or "never") for v in values)
 
 
-def stopped(folder: Path, env: str, seed: int) -> str:
-    """A stopped run's last env step and best evaluation, from its ``progress.csv``."""
+def progress_rows(folder: Path, env: str, seed: int) -> list[dict[str, str]]:
+    """The rows of a ModelBasedDDPG run's ``progress.csv`` in a sweep's ``logs/``."""
     path = folder / "logs" / env / "ModelBasedDDPG" / f"seed{seed}" / "progress.csv"
     with open(path) as f:
-        rows = list(csv.DictReader(f))
+        return list(csv.DictReader(f))
+
+
+def stopped(folder: Path, env: str, seed: int) -> str:
+    """A stopped run's last env step and best evaluation, from its ``progress.csv``."""
+    rows = progress_rows(folder, env, seed)
     last = max(int(float(r["time/total_timesteps"])) for r in rows if r["time/total_timesteps"])
     best = max(float(r["eval/mean_reward"]) for r in rows if r.get("eval/mean_reward"))
     return f"stopped at {last} (best {best:.4g})"

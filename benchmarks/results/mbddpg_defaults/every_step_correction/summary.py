@@ -9,12 +9,11 @@ sits at its bounds) and the share of the actor's outputs past tanh's knee at the
     python benchmarks/results/mbddpg_defaults/every_step_correction/summary.py
 """
 
-import csv
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps, stopped  # noqa: E402
+from steps_table import DDPG, DEFAULTS, listed, median, progress_rows, run_steps, steps  # noqa: E402
 
 here = Path(__file__).parent / "screens"
 n_step = Path(__file__).parents[1] / "n_step_returns"
@@ -54,15 +53,10 @@ FIRST_ONLY = {
 }
 
 
-def outcome(folder: Path, env: str, seeds: tuple[int, ...]) -> list:
-    found = zip(seeds, run_steps(folder, env, seeds), strict=True)
-    return [stopped(folder, env, s) if v == "stopped" else v for s, v in found]
-
-
 def first_only(kwargs: str, env: str, seeds: tuple[int, ...]) -> list:
     by_seed = {}
     for folder, ran in FIRST_ONLY.get((kwargs, env), []):
-        by_seed.update(zip(ran, outcome(folder, env, ran), strict=True))
+        by_seed.update(zip(ran, run_steps(folder, env, ran), strict=True))
     return [by_seed.get(s, "not run") for s in seeds]
 
 
@@ -70,9 +64,7 @@ def health(folder: Path, env: str, seeds: tuple[int, ...]) -> str:
     """The critic's largest loss and the last share of saturated actor outputs, per seed."""
     out = []
     for seed in seeds:
-        path = folder / "logs" / env / "ModelBasedDDPG" / f"seed{seed}" / "progress.csv"
-        with open(path) as f:
-            rows = [r for r in csv.DictReader(f) if r.get("train/critic_loss")]
+        rows = [r for r in progress_rows(folder, env, seed) if r.get("train/critic_loss")]
         loss = max(float(r["train/critic_loss"]) for r in rows)
         out.append(f"{loss:.2g}, {float(rows[-1]['train/actor_saturated']):.2f}")
     return "; ".join(out)
@@ -86,7 +78,7 @@ print("| --- | --- | --- | --- | --- | ---: | --- |")
 for folder, env, kwargs, seeds in RUNS:
     defaults = [steps(DEFAULTS, env)[seed] for seed in seeds]
     first = first_only(kwargs, env, seeds)
-    mine = outcome(here / folder, env, seeds)
+    mine = run_steps(here / folder, env, seeds)
     print(
         f"| {env} | seeds {', '.join(map(str, seeds))}, `{kwargs}` | {listed(mine)} "
         f"| {listed(first)} | {listed(defaults)} | {median(steps(DDPG, env, 'DDPG')):.0f} "

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps, stopped  # noqa: E402
+from steps_table import DDPG, DEFAULTS, listed, median, run_steps, steps  # noqa: E402
 
 here = Path(__file__).parent
 #: (folder, env, ``--mbddpg-kwargs``, seeds); the reward_reads_next_obs runs with
@@ -54,11 +54,7 @@ print("| env | settings | steps to threshold, per seed | defaults, the same seed
 print("| --- | --- | --- | --- | ---: |")
 for folder, env, kwargs, seeds in RUNS:
     defaults = [steps(DEFAULTS, env)[seed] for seed in seeds]
-    found = run_steps(here / folder, env, seeds)
-    mine = [
-        stopped(here / folder, env, s) if v == "stopped" else v
-        for s, v in zip(seeds, found, strict=True)
-    ]
+    mine = run_steps(here / folder, env, seeds)
     print(
         f"| {env} | `{kwargs}` | {listed(mine)} | "
         f"{listed(defaults)} | {median(steps(DDPG, env, 'DDPG')):.0f} |"
