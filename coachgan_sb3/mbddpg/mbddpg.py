@@ -650,7 +650,8 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
         ``policy_correction`` says, given the model's step from them (G(s, pi(s)), its reward
         and probability of going on)."""
         obs = replay_data.observations
-        if isinstance(replay_data, ValueReplaySamples):
+        n_step = isinstance(replay_data, ValueReplaySamples)
+        if n_step:
             # n-step returns (no demonstrations: their rewards are not summed in the buffer)
             rewards, next_obs = replay_data.value_rewards, replay_data.value_next_observations
             discounts = (1 - replay_data.value_dones) * replay_data.value_discounts
@@ -663,7 +664,6 @@ class ModelBasedDDPG(CheckedLoad, OffPolicyAlgorithm):
             return rewards + discounts * self._target_values(next_obs)
         replayed = self._model_step(obs, replay_data.actions)
         states = [next_obs, own_next_obs, replayed[0]]
-        n_step = isinstance(replay_data, ValueReplaySamples)
         if n_step:
             # The return's later replayed actions are priced too, each at its state
             later_obs = replay_data.value_observations.flatten(0, 1)
